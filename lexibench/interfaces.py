@@ -1,0 +1,259 @@
+"""The contracts that plugins implement.
+
+These are the only types a plugin needs from the core. They are deliberately small:
+a simulator resets a task scene and executes keyframe actions; a policy (a backbone, or
+a wrapper around one) maps an observation to the next keyframe action; a planner
+decomposes an instruction into atomic subtasks and monitors their execution.
+
+Keyframe actions follow PerAct's convention: a target end-effector pose in the world
+frame, a gripper command and an ignore-collisions flag, executed by a motion planner.
+"""
+
+from __future__ import annotations
+
+import enum
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+from typing import Any, Callable, ClassVar, Mapping, Sequence
+
+import numpy as np
+
+__all__ = [
+    "KeyframeAction",
+    "ExecutionStatus",
+    "Observation",
+    "StepResult",
+    "TaskSpec",
+    "EpisodeContext",
+    "Simulator",
+    "Policy",
+    "Subtask",
+    "Decision",
+    "MonitorDecision",
+    "Planner",
+    "Wrapper",
+]
+
+
+@dataclass
+class KeyframeAction:
+    """One keyframe: where the end effector goes next and what the gripper does there.
+
+    ``position`` is (3,) metres and ``quaternion`` is (4,) in (w, x, y, z) order, both in
+    the world frame. ``gripper_open`` is the gripper command after the motion;
+    ``ignore_collisions`` lets the motion planner ignore collisions with the scene (PerAct's
+    fourth head). ``info`` carries anything a policy wants logged (e.g. its active subtask);
+    it must be JSON-serialisable.
+    """
+
+    position: np.ndarray
+    quaternion: np.ndarray
+    gripper_open: bool
+    ignore_collisions: bool = False
+    info: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.position = np.asarray(self.position, dtype=np.float64).reshape(3)
+        q = np.asarray(self.quaternion, dtype=np.float64).reshape(4)
+        n = float(np.linalg.norm(q))
+        if not np.isfinite(n) or n < 1e-8:
+            raise ValueError("keyframe quaternion must be finite and non-zero")
+        self.quaternion = q / n
+        if not np.all(np.isfinite(self.position)):
+            raise ValueError("keyframe position must be finite")
+        self.gripper_open = bool(self.gripper_open)
+        self.ignore_collisions = bool(self.ignore_collisions)
+
+
+class ExecutionStatus(str, enum.Enum):
+    """How the simulator's motion planner fared with one keyframe."""
+
+    REACHED = "reached"
+    UNREACHABLE = "unreachable"  # no plan found (IK or path planning failed)
+    TIMED_OUT = "timed_out"  # a plan was found but the pose was not reached within the step bound
+
+
+@dataclass
+class Observation:
+    """What a policy may see at a keyframe. Nothing privileged lives here.
+
+    ``cameras`` maps a camera name to its images: ``{"front": {"rgb": HxWx3 uint8,
+    "depth": HxW float32 metres, "segmentation": HxW int32}}`` plus, where the simulator
+    provides them, ``"intrinsic"`` (3x3) and ``"extrinsic"`` (4x4 world-to-camera).
+    ``point_cloud`` is an (N, 6) float32 array of world-frame xyz and rgb in [0, 1],
+    cropped to the workspace. ``proprio`` holds robot state a real robot also has
+    (gripper open, finger positions, end-effector pose). ``last_status`` is the
+    execution status of the previous keyframe (None right after reset).
+    """
+
+    instruction: str
+    keyframe_index: int
+    cameras: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
+    point_cloud: np.ndarray | None = None
+    proprio: dict[str, Any] = field(default_factory=dict)
+    last_status: ExecutionStatus | None = None
+    extras: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class StepResult:
+    """The outcome of executing one keyframe.
+
+    ``success`` is the task's own success predicate evaluated after the keyframe;
+    ``trajectory`` optionally holds the dense per-step robot state the execution produced.
+    """
+
+    observation: Observation | None
+    status: ExecutionStatus
+    success: bool
+    sim_steps: int = 0
+    trajectory: Mapping[str, np.ndarray] | None = None
+    info: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class TaskSpec:
+    """One task of a suite, as the suite file declares it."""
+
+    name: str
+    sim_task: str
+    split: str  # "seen" or "unseen"
+    category: str = ""
+    instruction: str = ""
+    variations: tuple[str, ...] = ()
+    max_keyframes: int = 25
+    options: Mapping[str, Any] = field(default_factory=dict)
+
+    def instruction_for(self, variation: int) -> str:
+        """The instruction of a variation index (0 is the main instruction)."""
+        pool = (self.instruction,) + tuple(self.variations)
+        return pool[variation % len(pool)]
+
+
+@dataclass
+class EpisodeContext:
+    """What a policy is told when an episode starts.
+
+    ``simulator`` is set only for policies that declare ``privileged = True`` (scripted
+    experts); a learned policy never receives it and sees only its observations.
+    """
+
+    task: TaskSpec
+    instruction: str
+    env_seed: int
+    episode_key: str
+    max_keyframes: int
+    simulator: "Simulator | None" = None
+
+
+class Simulator(ABC):
+    """A simulator backend: builds task scenes and executes keyframe actions.
+
+    A simulator instance lives for the lifetime of one worker and serves many episodes
+    and tasks; it may cache environments per task. ``reset`` must be deterministic in
+    ``env_seed``: the same seed gives the same initial scene in every process.
+    """
+
+    name: ClassVar[str] = ""
+
+    def check(self) -> None:
+        """Fail fast, before the first episode, if the backend cannot run here.
+
+        Raise :class:`lexibench.errors.LexibenchError` with one line saying what is
+        missing and how to install it.
+        """
+
+    def validate_task(self, task: TaskSpec) -> None:
+        """Raise :class:`lexibench.errors.LexibenchError` if the task cannot be built."""
+
+    @abstractmethod
+    def reset(self, task: TaskSpec, env_seed: int, instruction: str) -> Observation:
+        """Build (or reuse) the task's scene, reset it with ``env_seed`` and observe."""
+
+    @abstractmethod
+    def step(self, action: KeyframeAction) -> StepResult:
+        """Execute one keyframe action and evaluate the task's success predicate."""
+
+    def close(self) -> None:
+        """Release every resource (environments, renderers)."""
+
+
+class Policy(ABC):
+    """A keyframe policy: one call per keyframe, one action per call."""
+
+    #: Whether the policy needs privileged simulator state (scripted experts only).
+    privileged: ClassVar[bool] = False
+
+    def reset(self, context: EpisodeContext) -> None:
+        """Start a new episode."""
+
+    @abstractmethod
+    def act(self, observation: Observation) -> KeyframeAction:
+        """Return the next keyframe action for ``observation``."""
+
+    def describe(self) -> dict[str, Any]:
+        """Configuration and provenance to store in the run manifest (JSON-serialisable)."""
+        return {}
+
+    def close(self) -> None:
+        """Release resources."""
+
+
+@dataclass(frozen=True)
+class Subtask:
+    """One atomic subtask of a plan: its instruction, atomic-action type and object."""
+
+    instruction: str
+    action: str = ""
+    object: str = ""
+
+
+class Decision(str, enum.Enum):
+    """The monitor's scheduling skills (paper, Appendix "LexiconVLA Scheduling")."""
+
+    NEXT = "NEXT"
+    CONTINUE = "CONTINUE"
+    RETRY = "RETRY"
+    REPLAN = "REPLAN"
+    EXTEND = "EXTEND"
+
+
+@dataclass(frozen=True)
+class MonitorDecision:
+    """MONITOR's reply: a skill, an optional target subtask index and a reason."""
+
+    decision: Decision
+    target: int | None = None
+    reason: str = ""
+
+
+class Planner(ABC):
+    """PLAN and MONITOR: decompose a task into atomic subtasks and judge their progress."""
+
+    @abstractmethod
+    def plan(self, instruction: str, observation: Observation, context: Mapping[str, Any]) -> list[Subtask]:
+        """PLAN: the atomic subtasks for ``instruction`` given the current observation."""
+
+    @abstractmethod
+    def monitor(self, observation: Observation, plan: Sequence[Subtask], active: int,
+                trigger: str, state: Mapping[str, Any]) -> MonitorDecision:
+        """MONITOR: a scheduling decision for the active subtask after ``trigger``."""
+
+    def reset(self, context: EpisodeContext) -> None:
+        """Start a new episode."""
+
+    def describe(self) -> dict[str, Any]:
+        """Configuration and provenance for the manifest."""
+        return {}
+
+
+class Wrapper(ABC):
+    """Wraps a backbone policy into another policy (LexiconVLA wraps with a lexicon)."""
+
+    @abstractmethod
+    def wrap(self, policy: Policy, planner: Planner | None, options: Mapping[str, Any]) -> Policy:
+        """Return the wrapped policy."""
+
+
+#: A factory a plugin registers: called with keyword options, returns the object.
+Factory = Callable[..., Any]
