@@ -1,0 +1,112 @@
+"""Ablations: a named set of arms evaluated over one plan.
+
+An ablation file (YAML)::
+
+    name: lexicon-modules
+    description: the paper's module ablation (Table 2)
+    backbone: bridgevla            # default backbone of every arm
+    arms:
+      - name: LexiconVLA (bridgevla)
+        lexicon: true
+      - name: w/o planner
+        lexicon: true
+        wrapper_options: {planner: false}
+      - name: bridgevla
+        lexicon: false
+
+Each arm takes the keys of :class:`lexibench.protocol.ArmConfig`; ``wrapper`` defaults to
+``lexiconvla`` for arms with ``lexicon: true``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from .errors import SuiteError
+from .protocol import ArmConfig
+
+_FILE_KEYS = {"name": str, "description": str, "backbone": str, "planner": str, "arms": list}
+_ARM_KEYS = {"name": str, "backbone": str, "backbone_options": dict, "lexicon": bool, "wrapper": str,
+             "wrapper_options": dict, "planner": str, "planner_options": dict}
+
+
+@dataclass
+class Ablation:
+    """A validated ablation: its name and arms."""
+
+    name: str
+    description: str
+    arms: list[ArmConfig]
+
+
+def parse_ablation(data: Any, source: str, default_backbone: str | None = None,
+                   default_wrapper: str = "lexiconvla") -> Ablation:
+    """Validate ablation data; errors name the file and the key."""
+
+    def fail(key: str, what: str):
+        raise SuiteError(f"{source}: {key}: {what}")
+
+    if not isinstance(data, dict):
+        fail("(top level)", "must be a mapping")
+    for k, v in data.items():
+        if k not in _FILE_KEYS:
+            fail(k, f"unknown key (allowed: {', '.join(_FILE_KEYS)})")
+        if not isinstance(v, _FILE_KEYS[k]):
+            fail(k, f"must be a {_FILE_KEYS[k].__name__}, got {type(v).__name__}")
+    if "name" not in data:
+        fail("name", "missing required key")
+    if not data.get("arms"):
+        fail("arms", "must list at least one arm")
+    backbone = default_backbone or data.get("backbone")
+    arms: list[ArmConfig] = []
+    for i, a in enumerate(data["arms"]):
+        where = f"arms[{i}]"
+        if not isinstance(a, dict):
+            fail(where, "must be a mapping")
+        for k, v in a.items():
+            if k not in _ARM_KEYS:
+                fail(f"{where}.{k}", f"unknown key (allowed: {', '.join(_ARM_KEYS)})")
+            if not isinstance(v, _ARM_KEYS[k]):
+                fail(f"{where}.{k}", f"must be a {_ARM_KEYS[k].__name__}, got {type(v).__name__}")
+        if "name" not in a:
+            fail(f"{where}.name", "missing required key")
+        arm_backbone = a.get("backbone", backbone)
+        if not arm_backbone:
+            fail(f"{where}.backbone", "no backbone for this arm (set it here, at the top, or with --backbone)")
+        lexicon = a.get("lexicon", False)
+        arms.append(ArmConfig(
+            name=a["name"], backbone=arm_backbone, backbone_options=a.get("backbone_options", {}),
+            lexicon=lexicon, wrapper=a.get("wrapper", default_wrapper if lexicon else None),
+            wrapper_options=a.get("wrapper_options", {}),
+            planner=a.get("planner", data.get("planner") if lexicon else None),
+            planner_options=a.get("planner_options", {}),
+        ))
+    names = [a.name for a in arms]
+    dup = {n for n in names if names.count(n) > 1}
+    if dup:
+        fail("arms", f"duplicate arm names {sorted(dup)}")
+    return Ablation(data["name"], data.get("description", ""), arms)
+
+
+def load_ablation(path: str, default_backbone: str | None = None) -> Ablation:
+    """Load an ablation file (or a name under ``suites/ablations/``)."""
+    from .suite import suite_dirs
+
+    p = Path(path)
+    if not p.exists():
+        for d in suite_dirs():
+            cand = d / "ablations" / f"{path}.yaml"
+            if cand.exists():
+                p = cand
+                break
+        else:
+            raise SuiteError(f"unknown ablation {path!r} (give a YAML file or a name in suites/ablations/)")
+    try:
+        data = yaml.safe_load(p.read_text())
+    except yaml.YAMLError as exc:
+        raise SuiteError(f"{p}: invalid YAML: {str(exc).splitlines()[0]}") from None
+    return parse_ablation(data, str(p), default_backbone)

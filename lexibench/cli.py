@@ -1,0 +1,308 @@
+"""The ``lexibench`` command line.
+
+Usage and configuration errors print one line and exit 2; nothing prints a traceback
+unless ``LEXIBENCH_DEBUG=1`` is set.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import sys
+from pathlib import Path
+from typing import Any
+
+import click
+import yaml
+
+from . import __version__
+from .errors import LexibenchError
+
+EXPORT_FORMATS = ("markdown", "latex", "csv", "json")
+
+
+def _seeds(ctx, param, value: str | None):
+    if value is None:
+        return None
+    try:
+        seeds = tuple(int(s) for s in value.split(",") if s.strip())
+    except ValueError:
+        raise click.BadParameter(f"expected comma-separated integers, got {value!r}") from None
+    if not seeds or min(seeds) < 0 or len(set(seeds)) != len(seeds):
+        raise click.BadParameter(f"expected distinct non-negative integers, got {value!r}")
+    return seeds
+
+
+def _options(ctx, param, values: tuple[str, ...]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for v in values:
+        if "=" not in v:
+            raise click.BadParameter(f"expected KEY=VALUE, got {v!r}")
+        k, raw = v.split("=", 1)
+        try:
+            out[k.strip()] = yaml.safe_load(raw)
+        except yaml.YAMLError:
+            raise click.BadParameter(f"cannot parse the value of {k!r}: {raw!r}") from None
+    return out
+
+
+def _tasks(ctx, param, value: str | None):
+    if value is None:
+        return None
+    return tuple(t.strip() for t in value.split(",") if t.strip())
+
+
+class LexibenchGroup(click.Group):
+    """Adds the commands plugins register, loading plugins only when an unknown command is asked for."""
+
+    _plugin_commands_loaded = False
+
+    def _load_plugin_commands(self) -> None:
+        if self._plugin_commands_loaded:
+            return
+        self._plugin_commands_loaded = True
+        from .plugins import get_registry
+
+        get_registry().pm.hook.register_commands(cli=self)
+
+    def get_command(self, ctx, cmd_name):
+        cmd = super().get_command(ctx, cmd_name)
+        if cmd is None:
+            self._load_plugin_commands()
+            cmd = super().get_command(ctx, cmd_name)
+        return cmd
+
+    def list_commands(self, ctx):
+        self._load_plugin_commands()
+        return super().list_commands(ctx)
+
+
+@click.group(cls=LexibenchGroup)
+@click.version_option(__version__, prog_name="lexibench")
+def cli() -> None:
+    """lexibench: evaluate keyframe manipulation policies on task suites (LexiconVLA protocol)."""
+
+
+def _run_common(f):
+    for opt in reversed([
+        click.option("--suite", "suite_name", required=True, help="Suite name (suites/NAME.yaml) or path."),
+        click.option("--seeds", callback=_seeds, help="Comma-separated seeds (default: the suite's, 0,1,2)."),
+        click.option("--episodes", type=click.IntRange(min=1), help="Episodes per task and seed (default: the suite's, 25)."),
+        click.option("--tasks", "task_names", callback=_tasks, help="Comma-separated subset of the suite's tasks."),
+        click.option("--workers", type=click.IntRange(min=1), default=1, show_default=True, help="Worker processes."),
+        click.option("--out", type=click.Path(file_okay=False), help="Run directory (default: results/RUN_ID)."),
+        click.option("--run-id", help="Run id; an existing run with this id is resumed."),
+        click.option("--resume", is_flag=True, help="Complete an existing run of the same command."),
+        click.option("--sim-option", "sim_options", multiple=True, callback=_options, metavar="KEY=VALUE",
+                     help="Simulator option (repeatable), overriding the suite's simulator_options."),
+        click.option("--quiet", is_flag=True, help="No progress display and no tables."),
+        click.option("--json", "as_json", is_flag=True, help="Print a JSON summary instead of tables."),
+    ]):
+        f = opt(f)
+    return f
+
+
+def _execute(suite_name, seeds, episodes, task_names, workers, out, run_id, resume, sim_options, quiet,
+             as_json, arms, extra: dict[str, Any] | None = None) -> None:
+    from .evaluate import default_run_id, evaluate, results_root
+    from .protocol import RunConfig
+    from .report import build_tables, render_text, to_json
+    from .suite import resolve_suite
+
+    suite = resolve_suite(suite_name)
+    config = RunConfig(
+        suite=suite, seeds=seeds or suite.seeds, episodes=episodes or suite.episodes, arms=arms,
+        simulator=suite.simulator, simulator_options={**suite.simulator_options, **sim_options}, tasks=task_names,
+    )
+    if out and run_id:
+        raise LexibenchError("give either --out or --run-id, not both")
+    explicit = bool(out or run_id)
+    run_dir = Path(out) if out else results_root() / (run_id or default_run_id(config))
+    if (run_dir / "manifest.json").exists() and not (resume or explicit):
+        raise LexibenchError(f"{run_dir} already holds this run; add --resume to complete it, "
+                             "or --run-id/--out for a new one")
+    summary = evaluate(config, run_dir, workers=workers, show_progress=not (quiet or as_json))
+    if as_json:
+        tables = build_tables([str(run_dir)])
+        click.echo(json.dumps({"run_dir": str(run_dir), "planned": summary.planned, "completed": summary.completed,
+                               "ran": summary.ran, "status": summary.status, **to_json(tables)}, indent=2, default=str))
+    elif not quiet:
+        if summary.completed:
+            click.echo(render_text(build_tables([str(run_dir)])))
+        click.echo(f"run directory: {run_dir} ({summary.completed}/{summary.planned} episodes, {summary.status})")
+
+
+@cli.command()
+@_run_common
+@click.option("--backbone", required=True, help="Backbone plugin name (see `lexibench plugins`).")
+@click.option("--backbone-option", "backbone_options", multiple=True, callback=_options, metavar="KEY=VALUE",
+              help="Option passed to the backbone factory (repeatable).")
+@click.option("--lexicon", is_flag=True, help="Wrap the backbone with LexiconVLA.")
+@click.option("--planner", default=None, help="Planner plugin for --lexicon.")
+@click.option("--wrapper", default="lexiconvla", show_default=True, help="Wrapper plugin used by --lexicon.")
+def run(suite_name, seeds, episodes, task_names, workers, out, run_id, resume, sim_options, quiet, as_json,
+        backbone, backbone_options, lexicon, planner, wrapper):
+    """Evaluate one backbone (optionally with the lexicon) on a suite."""
+    from .evaluate import arm_from_cli
+
+    if planner and not lexicon:
+        raise LexibenchError("--planner is only used with --lexicon")
+    arm = arm_from_cli(backbone, lexicon, planner, wrapper, backbone_options)
+    _execute(suite_name, seeds, episodes, task_names, workers, out, run_id, resume, sim_options, quiet, as_json, [arm])
+
+
+@cli.command()
+@_run_common
+@click.option("--ablation", "ablation_name", required=True, help="Ablation file or name in suites/ablations/.")
+@click.option("--backbone", default=None, help="Backbone for arms that do not name one.")
+def ablate(suite_name, seeds, episodes, task_names, workers, out, run_id, resume, sim_options, quiet, as_json,
+           ablation_name, backbone):
+    """Evaluate every arm of an ablation on one plan (identical episodes for every arm)."""
+    from .ablation import load_ablation
+
+    ablation = load_ablation(ablation_name, backbone)
+    _execute(suite_name, seeds, episodes, task_names, workers, out, run_id, resume, sim_options, quiet, as_json,
+             ablation.arms)
+
+
+@cli.command()
+@click.argument("runs", nargs=-1, type=click.Path())
+@click.option("--baseline", help="Compare every method against this one (default: each lexicon arm against its backbone).")
+@click.option("--reference", "references", multiple=True, help="Also print a published reference table (suites/references/NAME.yaml).")
+@click.option("--markdown", is_flag=True, help="Markdown instead of plain text.")
+def table(runs, baseline, references, markdown):
+    """Print the main table (Unseen/Seen/Overall with gains) and the per-task tables."""
+    from .references import render_reference
+    from .report import build_tables, render_text
+
+    if not runs and not references:
+        raise LexibenchError("give at least one run directory or --reference NAME")
+    fmt = "github" if markdown else "simple"
+    if runs:
+        click.echo(render_text(build_tables(runs, baseline), fmt))
+    for ref in references:
+        click.echo(render_reference(ref, fmt))
+
+
+@cli.command()
+@click.argument("runs", nargs=-1, required=True, type=click.Path())
+@click.option("--format", "fmt", type=click.Choice(EXPORT_FORMATS), default="markdown", show_default=True)
+@click.option("-o", "--output", type=click.Path(dir_okay=False), help="File to write (default: stdout).")
+@click.option("--baseline", help="Compare every method against this one.")
+def export(runs, fmt, output, baseline):
+    """Write the tables as Markdown, LaTeX (booktabs), CSV (per-task) or JSON."""
+    from .report import build_tables, export as do_export, write_output
+
+    write_output(do_export(build_tables(runs, baseline), fmt), output)
+
+
+@cli.command()
+@click.option("--json", "as_json", is_flag=True, help="Machine-readable output.")
+def plugins(as_json):
+    """List the installed plugins, their versions, hooks and what they registered."""
+    from .plugins import get_registry
+
+    infos = get_registry().plugins()
+    if as_json:
+        click.echo(json.dumps([i.__dict__ for i in infos], indent=2))
+        return
+    if not infos:
+        click.echo("no plugins loaded")
+    for i in infos:
+        click.echo(f"{i.name} {i.version or ''}".rstrip() + (f" ({i.distribution})" if i.distribution else ""))
+        click.echo(f"  hooks: {', '.join(i.hooks) or '-'}")
+        for kind, names in i.registered.items():
+            click.echo(f"  {kind}s: {', '.join(names)}")
+
+
+@cli.group(invoke_without_command=True)
+@click.pass_context
+def suites(ctx):
+    """List the suites (``lexibench suites show NAME`` prints one)."""
+    if ctx.invoked_subcommand is not None:
+        return
+    from tabulate import tabulate
+
+    from .suite import find_suites, load_suite_file
+
+    rows = []
+    for name, path in find_suites().items():
+        try:
+            s = load_suite_file(path)
+            splits = {sp: sum(t.split == sp for t in s.tasks) for sp in ("seen", "unseen")}
+            rows.append([name, len(s.tasks), splits["seen"], splits["unseen"], ",".join(map(str, s.seeds)),
+                         s.episodes, s.description])
+        except LexibenchError as exc:
+            rows.append([name, "-", "-", "-", "-", "-", f"INVALID: {exc}"])
+    click.echo(tabulate(rows, ["suite", "tasks", "seen", "unseen", "seeds", "episodes", "description"]))
+
+
+@suites.command("show")
+@click.argument("name")
+def suites_show(name):
+    """Print one suite, resolved (defaults filled in)."""
+    from .suite import resolve_suite
+
+    s = resolve_suite(name)
+    click.echo(yaml.safe_dump(s.to_dict(), sort_keys=False, allow_unicode=True).rstrip())
+    click.echo(f"# file: {s.path}\n# digest: {s.digest()}")
+
+
+@cli.command()
+@click.argument("file", type=click.Path(dir_okay=False))
+def validate(file):
+    """Check a suite file (and, if its simulator is installed, that it knows every task)."""
+    from .plugins import get_registry
+    from .suite import load_suite_file
+
+    s = load_suite_file(file)
+    registry = get_registry()
+    if s.simulator in registry.names("simulator"):
+        sim = registry.build("simulator", s.simulator, **s.simulator_options)
+        try:
+            for i, t in enumerate(s.tasks):
+                try:
+                    sim.validate_task(t)
+                except LexibenchError as exc:
+                    raise LexibenchError(f"{file}: tasks[{i}].sim_task: {exc}") from None
+        finally:
+            sim.close()
+        note = f"tasks checked against simulator {s.simulator!r}"
+    else:
+        note = f"simulator {s.simulator!r} is not installed, task ids not checked"
+    click.echo(f"{file}: valid suite {s.name!r} with {len(s.tasks)} tasks ({note})")
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Entry point: one clear line and a non-zero exit for every expected failure."""
+    # SIGTERM ends a run like Ctrl-C: the manifest is closed as interrupted, records kept.
+    signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt()))
+    debug = os.environ.get("LEXIBENCH_DEBUG") == "1"
+    try:
+        cli.main(args=argv, prog_name="lexibench", standalone_mode=False)
+    except click.exceptions.Exit as exc:
+        sys.exit(exc.exit_code)
+    except click.ClickException as exc:
+        exc.show()
+        sys.exit(exc.exit_code)
+    except click.exceptions.Abort:
+        click.echo("aborted", err=True)
+        sys.exit(130)
+    except LexibenchError as exc:
+        if debug:
+            raise
+        click.echo(f"Error: {exc}", err=True)
+        sys.exit(exc.exit_code)
+    except KeyboardInterrupt:
+        click.echo("interrupted: finished episodes are kept; rerun with --resume to complete the run", err=True)
+        sys.exit(130)
+    except Exception as exc:  # a bug: still one line, with a way to get the traceback
+        if debug:
+            raise
+        click.echo(f"internal error: {type(exc).__name__}: {exc} (set LEXIBENCH_DEBUG=1 for the traceback)", err=True)
+        sys.exit(1)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,236 @@
+"""Run directories: ``manifest.json`` and ``episodes.jsonl``.
+
+``manifest.json`` holds the full resolved configuration and its digest, the suite hash,
+plugin names and versions, library versions, git hash, host, start and end times and the
+planned and completed counts. It is rewritten atomically (write, then rename).
+
+``episodes.jsonl`` holds one JSON object per finished episode, appended and flushed as
+episodes finish, so a run killed at any moment loses at most the episodes in flight. A
+kill can leave a half-written last line; reading ignores it and resuming cuts it off
+before appending. Duplicate (arm, key) records are an error when reading.
+
+Record fields: arm, key ("task/seed/episode"), task, seed, episode, split, env_seed,
+variation, success, reason, keyframes, sim_steps, steps (per-keyframe status and info),
+wall_time_s, policy_time_s, sim_time_s, and error/traceback for failed episodes.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import fcntl
+import json
+import os
+import platform
+import socket
+import subprocess
+from pathlib import Path
+from typing import Any, Iterator
+
+from . import __version__
+from .errors import RunStoreError
+
+MANIFEST = "manifest.json"
+EPISODES = "episodes.jsonl"
+LOCK = ".lock"
+
+#: Record fields that depend on timing or scheduling, not on the evaluated behaviour.
+TIMING_FIELDS = ("wall_time_s", "policy_time_s", "sim_time_s", "worker")
+
+
+def now() -> str:
+    """The current time as an ISO 8601 string in UTC."""
+    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+
+
+def _git_hash() -> str | None:
+    try:
+        out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=Path(__file__).resolve().parent,
+                             capture_output=True, text=True, timeout=5)
+        if out.returncode != 0:
+            return None
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+                               cwd=Path(__file__).resolve().parent, capture_output=True, text=True, timeout=5)
+        return out.stdout.strip() + ("-dirty" if dirty.stdout.strip() else "")
+    except (OSError, subprocess.SubprocessError):
+        return None
+
+
+def _version(dist: str) -> str | None:
+    from importlib import metadata
+
+    try:
+        return metadata.version(dist)
+    except metadata.PackageNotFoundError:
+        return None
+
+
+def environment_info() -> dict[str, Any]:
+    """Versions, git hash and host: what makes a result reproducible."""
+    return {
+        "lexibench": __version__,
+        "python": platform.python_version(),
+        "torch": _version("torch"),
+        "numpy": _version("numpy"),
+        "mani-skill": _version("mani-skill"),
+        "sapien": _version("sapien"),
+        "git": _git_hash(),
+        "host": socket.gethostname(),
+        "platform": platform.platform(),
+    }
+
+
+def _atomic_write_json(path: Path, data: dict[str, Any]) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    with open(tmp, "w") as f:
+        json.dump(data, f, indent=2, sort_keys=False, default=str)
+        f.write("\n")
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+def read_records(path: str | os.PathLike) -> list[dict[str, Any]]:
+    """All complete records of an ``episodes.jsonl``.
+
+    A truncated final line (a run killed mid-write) is ignored; any other unreadable line,
+    or two records for the same (arm, key), is a :class:`RunStoreError`.
+    """
+    p = Path(path)
+    if not p.exists():
+        return []
+    records: list[dict[str, Any]] = []
+    seen: set[tuple[str, str]] = set()
+    with open(p, "rb") as f:
+        lines = f.read().split(b"\n")
+    for i, raw in enumerate(lines, start=1):
+        if not raw.strip():
+            continue
+        last = i == len(lines)  # the text after the last newline: possibly cut off
+        try:
+            rec = json.loads(raw)
+            if not isinstance(rec, dict) or "arm" not in rec or "key" not in rec:
+                raise ValueError("not an episode record")
+        except ValueError as exc:
+            if last:
+                break
+            raise RunStoreError(f"{p}: line {i} is not a valid episode record ({exc})") from None
+        ident = (rec["arm"], rec["key"])
+        if ident in seen:
+            raise RunStoreError(f"{p}: line {i}: duplicate record for arm {ident[0]!r} episode {ident[1]}")
+        seen.add(ident)
+        records.append(rec)
+    return records
+
+
+class RunStore:
+    """One run directory, opened for writing by one driver at a time."""
+
+    def __init__(self, path: str | os.PathLike):
+        self.path = Path(path)
+        self._file = None
+        self._lock = None
+        self.manifest: dict[str, Any] = {}
+
+    @property
+    def manifest_path(self) -> Path:
+        return self.path / MANIFEST
+
+    @property
+    def episodes_path(self) -> Path:
+        return self.path / EPISODES
+
+    def exists(self) -> bool:
+        """Whether the directory already holds a run."""
+        return self.manifest_path.exists()
+
+    def open(self, config: dict[str, Any], digest: str, planned: int, extra: dict[str, Any]) -> list[dict[str, Any]]:
+        """Create the run, or reopen it for resuming; returns the records already complete.
+
+        Reopening refuses a configuration whose digest differs from the stored one.
+        """
+        self.path.mkdir(parents=True, exist_ok=True)
+        self._lock = open(self.path / LOCK, "w")
+        try:
+            fcntl.flock(self._lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise RunStoreError(f"{self.path} is in use by another lexibench process") from None
+        records: list[dict[str, Any]] = []
+        if self.exists():
+            old = load_manifest(self.path)
+            if old.get("config_digest") != digest:
+                diff = sorted(k for k in set(config) | set(old.get("config", {}))
+                              if config.get(k) != old.get("config", {}).get(k))
+                raise RunStoreError(
+                    f"{self.path} holds a run with a different configuration (differs in: {', '.join(diff) or 'digest'}); "
+                    "use another --run-id or --out"
+                )
+            records = read_records(self.episodes_path)
+            self._truncate_partial_line()
+            self.manifest = old
+            self.manifest.setdefault("resumed_at", []).append(now())
+        else:
+            self.manifest = {
+                "lexibench_run": 1,
+                "run_id": self.path.name,
+                "config": config,
+                "config_digest": digest,
+                "started_at": now(),
+            }
+        self.manifest.update(extra)
+        self.manifest["planned"] = planned
+        self.manifest["completed"] = len(records)
+        self.manifest["finished_at"] = None
+        self.manifest["status"] = "running"
+        _atomic_write_json(self.manifest_path, self.manifest)
+        self._file = open(self.episodes_path, "a")
+        return records
+
+    def _truncate_partial_line(self) -> None:
+        p = self.episodes_path
+        if not p.exists():
+            return
+        with open(p, "rb+") as f:
+            data = f.read()
+            if data and not data.endswith(b"\n"):
+                f.truncate(data.rfind(b"\n") + 1)
+
+    def append(self, record: dict[str, Any]) -> None:
+        """Append one finished episode and flush it to the OS (survives SIGKILL)."""
+        self._file.write(json.dumps(record, separators=(",", ":"), default=str) + "\n")
+        self._file.flush()
+        self.manifest["completed"] += 1
+
+    def close(self, status: str) -> None:
+        """Record the end of this driver's session (``complete``, ``incomplete``, ``interrupted``)."""
+        if self._file is not None:
+            self._file.close()
+            self._file = None
+        if self.manifest:
+            self.manifest["finished_at"] = now()
+            self.manifest["status"] = status
+            _atomic_write_json(self.manifest_path, self.manifest)
+        if self._lock is not None:
+            self._lock.close()
+            self._lock = None
+
+
+def load_manifest(path: str | os.PathLike) -> dict[str, Any]:
+    """The manifest of a run directory; a clear error when missing or corrupt."""
+    p = Path(path) / MANIFEST
+    try:
+        with open(p) as f:
+            data = json.load(f)
+    except FileNotFoundError:
+        raise RunStoreError(f"{Path(path)} is not a lexibench run directory (no {MANIFEST})") from None
+    except (OSError, ValueError) as exc:
+        raise RunStoreError(f"{p}: unreadable manifest ({exc})") from None
+    if not isinstance(data, dict) or "config" not in data:
+        raise RunStoreError(f"{p}: not a lexibench manifest")
+    return data
+
+
+def iter_runs(paths: list[str]) -> Iterator[tuple[Path, dict[str, Any], list[dict[str, Any]]]]:
+    """(directory, manifest, records) for each run directory given."""
+    for raw in paths:
+        p = Path(raw)
+        yield p, load_manifest(p), read_records(p / EPISODES)
