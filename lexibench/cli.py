@@ -203,12 +203,16 @@ def plugins(as_json):
     """List the installed plugins, their versions, hooks and what they registered."""
     from .plugins import get_registry
 
-    infos = get_registry().plugins()
+    registry = get_registry()
+    infos = registry.plugins()
     if as_json:
-        click.echo(json.dumps([i.__dict__ for i in infos], indent=2))
+        failed = [{"name": n, "error": e} for n, e in registry.failed.items()]
+        click.echo(json.dumps([i.__dict__ for i in infos] + failed, indent=2))
         return
     if not infos:
         click.echo("no plugins loaded")
+    for name, error in registry.failed.items():
+        click.echo(f"{name} FAILED TO LOAD: {error}")
     for i in infos:
         click.echo(f"{i.name} {i.version or ''}".rstrip() + (f" ({i.distribution})" if i.distribution else ""))
         click.echo(f"  hooks: {', '.join(i.hooks) or '-'}")

@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import contextlib
 import multiprocessing as mp
+import multiprocessing.connection as mp_connection
 import os
-import queue
 import time
 import traceback
 from typing import Any, Iterator, Sequence
@@ -88,26 +88,30 @@ class SerialExecutor(Executor):
             worker.close()
 
 
-def _worker_main(wid: int, config: RunConfig, inbox: "mp.Queue", results: "mp.Queue") -> None:
-    """Body of a worker process: build once, then ask the driver for shards until told to stop."""
+def _worker_main(wid: int, config: RunConfig, conn) -> None:
+    """Body of a worker process: build once, then ask the driver for shards until told to stop.
+
+    Messages go over a pipe with synchronous writes, so a record sent before a crash has
+    reached the driver (a multiprocessing.Queue's feeder thread could still hold it).
+    """
     try:
         worker = EpisodeWorker(config)
     except LexibenchError as exc:
-        results.put(("init_error", wid, str(exc)))
+        conn.send(("init_error", str(exc)))
         return
     except Exception as exc:
-        results.put(("init_error", wid, f"{type(exc).__name__}: {exc}\n{traceback.format_exc()}"))
+        conn.send(("init_error", f"{type(exc).__name__}: {exc}\n{traceback.format_exc()}"))
         return
     try:
         while True:
-            results.put(("idle", wid, None))
-            shard = inbox.get()
+            conn.send(("idle", None))
+            shard = conn.recv()
             if shard is None:
                 break
             for item in shard:
                 record = worker.run(item)
                 record["worker"] = wid
-                results.put(("done", wid, record))
+                conn.send(("done", record))
     finally:
         worker.close()
 
@@ -142,60 +146,70 @@ class ProcessPoolExecutor(Executor):
     def run(self, config: RunConfig, items: Sequence[WorkItem]) -> Iterator[dict[str, Any]]:
         if not items:
             return
-        # The driver hands each idle worker its next shard over the worker's own queue, so it
+        # The driver hands each idle worker its next shard over the worker's own pipe, so it
         # always knows what a worker holds and can requeue it if the worker dies.
         pending = make_shards(items, self.workers)
         n = min(self.workers, len(pending))
-        results = self.ctx.Queue()
         procs: dict[int, Any] = {}
-        inboxes: dict[int, Any] = {}
+        conns: dict[int, Any] = {}
         holding: dict[int, list[WorkItem]] = {}  # worker -> items of its shard not yet finished
+        started: set[int] = set()  # workers that finished building
         remaining = len(items)
         next_wid = 0
         threads = max(1, (os.cpu_count() or 1) // n)
 
         def spawn() -> None:
             nonlocal next_wid
-            inbox = self.ctx.Queue()
+            parent, child = self.ctx.Pipe()
             with _thread_env(threads):
-                p = self.ctx.Process(target=_worker_main, args=(next_wid, config, inbox, results), daemon=True)
+                p = self.ctx.Process(target=_worker_main, args=(next_wid, config, child), daemon=True)
                 p.start()
-            procs[next_wid], inboxes[next_wid] = p, inbox
+            child.close()
+            procs[next_wid], conns[next_wid] = p, parent
             next_wid += 1
 
         for _ in range(n):
             spawn()
         try:
             while remaining > 0:
-                try:
-                    kind, wid, payload = results.get(timeout=self.poll_s)
-                except queue.Empty:
-                    for wid, p in list(procs.items()):
-                        if not p.is_alive():
-                            crashed = self._reclaim(config, wid, p, procs, holding, pending)
-                            if crashed is not None:
-                                remaining -= 1
-                                yield crashed
-                            if remaining > 0 and len(procs) < n:
-                                spawn()
-                    continue
-                if kind == "init_error":
-                    raise LexibenchError(payload.splitlines()[0] if payload else "a worker failed to start")
-                if kind == "idle":
-                    shard = pending.pop(0) if pending else None
-                    holding[wid] = list(shard or [])
-                    inboxes[wid].put(shard)
-                elif kind == "done":
-                    held = holding.get(wid, [])
-                    if held:
-                        held.pop(0)
-                    remaining -= 1
-                    yield payload
+                ready = set(mp_connection.wait(list(conns.values()), timeout=self.poll_s))
+                for wid in list(conns):
+                    conn = conns[wid]
+                    if conn not in ready:
+                        continue
+                    try:
+                        kind, payload = conn.recv()
+                    except (EOFError, OSError):  # the worker died; everything it sent was read
+                        procs[wid].join(timeout=5)
+                        if wid not in started:  # dying while building would only repeat forever
+                            raise LexibenchError(f"a worker process died while building the simulator and "
+                                                 f"policies (exit code {procs[wid].exitcode})")
+                        crashed = self._reclaim(config, wid, procs[wid], holding, pending)
+                        del procs[wid], conns[wid]
+                        if crashed is not None:
+                            remaining -= 1
+                            yield crashed
+                        if remaining > 0 and len(procs) < n:
+                            spawn()
+                        continue
+                    if kind == "init_error":
+                        raise LexibenchError(payload.splitlines()[0] if payload else "a worker failed to start")
+                    if kind == "idle":
+                        started.add(wid)
+                        shard = pending.pop(0) if pending else None
+                        holding[wid] = list(shard or [])
+                        conn.send(shard)
+                    elif kind == "done":
+                        held = holding.get(wid, [])
+                        if held:
+                            held.pop(0)
+                        remaining -= 1
+                        yield payload
         finally:
             for wid, p in procs.items():
                 if p.is_alive():
                     with contextlib.suppress(Exception):
-                        inboxes[wid].put(None)
+                        conns[wid].send(None)
             deadline = time.monotonic() + 10
             for p in procs.values():
                 p.join(timeout=max(0.0, deadline - time.monotonic()))
@@ -204,9 +218,8 @@ class ProcessPoolExecutor(Executor):
                     p.join(timeout=2)
 
     @staticmethod
-    def _reclaim(config, wid, p, procs, holding, pending):
+    def _reclaim(config, wid, p, holding, pending):
         """A worker died: its in-flight episode becomes a crash record, the rest of its shard is requeued."""
-        del procs[wid]
         held = holding.pop(wid, [])
         if not held:
             return None

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import inspect
 import os
+import sys
 from dataclasses import dataclass, field
 from importlib import metadata
 from typing import Any, Callable
@@ -56,9 +57,11 @@ class PluginInfo:
 class Registry:
     """Everything the loaded plugins registered, indexed by kind and name."""
 
-    def __init__(self, pm: pluggy.PluginManager, dists: dict[str, metadata.Distribution] | None = None):
+    def __init__(self, pm: pluggy.PluginManager, dists: dict[str, metadata.Distribution] | None = None,
+                 failed: dict[str, str] | None = None):
         self.pm = pm
         self._dists = dists or {}
+        self.failed = failed or {}
         self._by_kind: dict[str, dict[str, Registration]] = {k: {} for k in KINDS}
         for kind, (hook_name, _contract) in KINDS.items():
             for impl in getattr(pm.hook, hook_name).get_hookimpls():
@@ -137,11 +140,17 @@ def _selected(names: list[str]) -> set[str] | None:
     return {n.strip() for n in raw.split(",") if n.strip()}
 
 
-def load_plugin_manager(extra_plugins: list[tuple[str, object]] | None = None) -> tuple[pluggy.PluginManager, dict]:
-    """Build a plugin manager with the entry-point plugins (filtered by ``LEXIBENCH_PLUGINS``)."""
+def load_plugin_manager(extra_plugins: list[tuple[str, object]] | None = None
+                        ) -> tuple[pluggy.PluginManager, dict[str, metadata.Distribution], dict[str, str]]:
+    """Build a plugin manager with the entry-point plugins (filtered by ``LEXIBENCH_PLUGINS``).
+
+    Returns the manager, the distribution of each entry-point plugin, and the plugins that
+    failed to import (name -> error), which are skipped with a warning.
+    """
     pm = pluggy.PluginManager("lexibench")
     pm.add_hookspecs(hookspecs)
     dists: dict[str, metadata.Distribution] = {}
+    failed: dict[str, str] = {}
     eps = metadata.entry_points(group=ENTRY_POINT_GROUP)
     wanted = _selected([ep.name for ep in eps])
     seen: set[str] = set()
@@ -153,11 +162,12 @@ def load_plugin_manager(extra_plugins: list[tuple[str, object]] | None = None) -
             continue
         try:
             plugin = ep.load()
-        except Exception as exc:  # a broken third-party plugin must not look like our traceback
-            raise LexibenchError(
-                f"plugin {ep.name!r} ({ep.value}) failed to load: {type(exc).__name__}: {exc} "
-                f"(set {ENV_VAR} to the plugins you want to skip it)"
-            ) from None
+        except Exception as exc:  # one broken plugin must not take the others (or `table`) down
+            msg = f"{type(exc).__name__}: {exc}".splitlines()[0]
+            failed[ep.name] = msg
+            print(f"lexibench: warning: plugin {ep.name!r} ({ep.value}) failed to load and is skipped: {msg} "
+                  f"(set {ENV_VAR} to choose plugins)", file=sys.stderr)
+            continue
         pm.register(plugin, name=ep.name)
         if ep.dist is not None:
             dists[ep.name] = ep.dist
@@ -167,7 +177,7 @@ def load_plugin_manager(extra_plugins: list[tuple[str, object]] | None = None) -
         pm.check_pending()
     except pluggy.PluginValidationError as exc:
         raise LexibenchError(f"plugin validation failed: {exc}") from None
-    return pm, dists
+    return pm, dists, failed
 
 
 _REGISTRY: Registry | None = None
@@ -177,6 +187,5 @@ def get_registry(refresh: bool = False) -> Registry:
     """The process-wide registry, loaded once."""
     global _REGISTRY
     if _REGISTRY is None or refresh:
-        pm, dists = load_plugin_manager()
-        _REGISTRY = Registry(pm, dists)
+        _REGISTRY = Registry(*load_plugin_manager())
     return _REGISTRY

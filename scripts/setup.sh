@@ -5,6 +5,15 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 say() { echo "[setup] $*"; }
+pip_install() {
+    # pip's warnings about this machine's unused local index paths are noise; its errors are not.
+    local log rc=0
+    log=$(mktemp)
+    .venv/bin/pip install -q --disable-pip-version-check "$@" >"$log" 2>&1 || rc=$?
+    grep -v "is ignored: it is neither a file nor a directory" "$log" || true
+    rm -f "$log"
+    return $rc
+}
 
 bash scripts/install-system.sh
 
@@ -14,14 +23,14 @@ if [ ! -x .venv/bin/python ]; then
     $PY -m venv .venv
 fi
 stamp=.venv/.lexibench-installed
-want=$(sha256sum pyproject.toml | cut -d' ' -f1)
+want=$(cat pyproject.toml setup.py | sha256sum | cut -d' ' -f1)
 if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ]; then
     say ".venv is up to date with pyproject.toml"
     exit 0
 fi
 say "installing torch 2.13.0 (CPU wheel; pinned first so nothing pulls a CUDA build)"
-.venv/bin/pip install -q --disable-pip-version-check "torch==2.13.0"
+pip_install "torch==2.13.0"
 say "installing lexibench and its plugins (editable, with test extras)"
-.venv/bin/pip install -q --disable-pip-version-check -e ".[dev]"
+pip_install -e ".[dev]"
 echo "$want" > "$stamp"
 say "done"

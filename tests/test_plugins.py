@@ -1,0 +1,73 @@
+"""Plugin discovery through real entry points, restriction, validation and the contracts."""
+
+import json
+import types
+
+import pytest
+
+from lexibench.errors import LexibenchError
+from lexibench.hookspecs import hookimpl
+from lexibench.plugins import Registry, load_plugin_manager
+
+from .helpers import lexibench
+
+
+def test_entry_point_plugin_is_listed_with_version_hooks_and_registrations(td_env):
+    r = lexibench("plugins", "--json", env=td_env)
+    assert r.returncode == 0, r.stderr
+    infos = {p["name"]: p for p in json.loads(r.stdout)}
+    assert set(infos) == {"testdouble"}  # LEXIBENCH_PLUGINS=testdouble keeps the built-ins out
+    td = infos["testdouble"]
+    assert td["version"] == "0.0.1" and td["distribution"] == "lexibench-testdouble"
+    assert td["hooks"] == ["register_backbones", "register_simulators"]
+    assert td["registered"] == {"simulator": ["testdouble"], "backbone": ["oracle", "unreachable"]}
+
+
+def test_empty_plugin_list_loads_nothing(td_env, monkeypatch):
+    env = dict(td_env, LEXIBENCH_PLUGINS="")
+    r = lexibench("plugins", "--json", env=env)
+    assert r.returncode == 0 and json.loads(r.stdout) == []
+
+
+def test_builtin_plugins_register_through_the_entry_point_group(td_env):
+    env = dict(td_env)
+    env.pop("LEXIBENCH_PLUGINS")
+    r = lexibench("plugins", "--json", env=env)
+    names = {p["name"] for p in json.loads(r.stdout)}
+    assert {"maniskill", "testdouble"} <= names
+
+
+def _plugin(**hooks):
+    return types.SimpleNamespace(**{k: hookimpl(v) for k, v in hooks.items()})
+
+
+def test_misspelled_hook_is_an_error(monkeypatch):
+    monkeypatch.setenv("LEXIBENCH_PLUGINS", "")
+    bad = _plugin(register_backbone=lambda register: None)  # missing the 's'
+    with pytest.raises(LexibenchError, match="plugin validation failed"):
+        load_plugin_manager(extra_plugins=[("bad", bad)])
+
+
+def test_duplicate_names_and_contract_violations_are_clear_errors(monkeypatch):
+    monkeypatch.setenv("LEXIBENCH_PLUGINS", "")
+    one = _plugin(register_backbones=lambda register: register("x", object))
+    two = _plugin(register_backbones=lambda register: register("x", object))
+    pm, _, _ = load_plugin_manager(extra_plugins=[("one", one), ("two", two)])
+    with pytest.raises(LexibenchError, match="registered twice"):
+        Registry(pm)
+    pm, _, _ = load_plugin_manager(extra_plugins=[("one", one)])
+    reg = Registry(pm)
+    with pytest.raises(LexibenchError, match="does not implement lexibench.interfaces.Policy"):
+        reg.build("backbone", "x")
+    with pytest.raises(LexibenchError, match=r"unknown backbone 'y' \(installed: x\)"):
+        reg.get("backbone", "y")
+
+
+def test_every_hook_is_documented_and_exercised():
+    import lexibench.hookspecs as hs
+
+    hooks = [n for n in dir(hs) if n.startswith("register_")]
+    assert hooks == ["register_backbones", "register_commands", "register_planners", "register_simulators",
+                     "register_wrappers"]
+    for n in hooks:
+        assert getattr(hs, n).__doc__, n

@@ -1,0 +1,173 @@
+"""End-to-end runs on the test double: records, resume after SIGKILL, isolation, determinism."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from lexibench.errors import RunStoreError
+from lexibench.store import TIMING_FIELDS, read_records
+
+from .helpers import lexibench, write_suite
+
+
+def _records(run_dir):
+    return read_records(Path(run_dir) / "episodes.jsonl")
+
+
+def _strip(recs):
+    out = []
+    for r in recs:
+        r = {k: v for k, v in r.items() if k not in TIMING_FIELDS}
+        out.append(r)
+    return sorted(out, key=lambda r: (r["arm"], r["key"]))
+
+
+def test_run_writes_manifest_and_records(td_env, tmp_path):
+    write_suite(tmp_path / "suites")
+    out = tmp_path / "run"
+    r = lexibench("run", "--suite", "tiny", "--backbone", "oracle", "--out", str(out), "--quiet", env=td_env)
+    assert r.returncode == 0, r.stderr
+    man = json.loads((out / "manifest.json").read_text())
+    assert man["planned"] == man["completed"] == 24 and man["status"] == "complete"
+    assert man["config"]["suite_digest"] and man["config_digest"]
+    assert man["environment"]["lexibench"] and man["environment"]["torch"]
+    assert [p["name"] for p in man["plugins"]] == ["testdouble"]
+    recs = _records(out)
+    assert len(recs) == 24 and len({r["key"] for r in recs}) == 24
+    r0 = recs[0]
+    for field in ("key", "env_seed", "success", "reason", "keyframes", "wall_time_s", "arm"):
+        assert field in r0
+    # every arm sees the same derived env seed for the same key
+    from lexibench.protocol import derive_env_seed
+    for rec in recs:
+        assert rec["env_seed"] == derive_env_seed("tiny", rec["task"], rec["seed"], rec["episode"])
+
+
+def test_same_command_twice_gives_the_same_records(td_env, tmp_path):
+    write_suite(tmp_path / "suites")
+    outs = [tmp_path / "a", tmp_path / "b"]
+    for out, workers in zip(outs, ("1", "2")):
+        r = lexibench("run", "--suite", "tiny", "--backbone", "oracle", "--backbone-option", "noise=0.015",
+                      "--workers", workers, "--out", str(out), "--quiet", env=td_env)
+        assert r.returncode == 0, r.stderr
+    a, b = (_strip(_records(o)) for o in outs)
+    assert a == b
+    assert 0 < sum(r["success"] for r in a) < len(a)  # the noise makes outcomes differ per episode
+
+
+def test_failing_episodes_are_recorded_and_the_run_goes_on(td_env, tmp_path):
+    write_suite(tmp_path / "suites")
+    out = tmp_path / "run"
+    r = lexibench("run", "--suite", "tiny", "--backbone", "oracle", "--backbone-option", "fail_every=3",
+                  "--out", str(out), "--quiet", env=td_env)
+    assert r.returncode == 0, r.stderr
+    recs = _records(out)
+    assert len(recs) == 24
+    failed = [x for x in recs if x["reason"] == "policy_error"]
+    assert failed and all(x["env_seed"] % 3 == 0 for x in failed)
+    assert all("RuntimeError: policy failure" in x["error"] and "Traceback" in x["traceback"] for x in failed)
+    assert any(x["success"] for x in recs)
+
+
+def test_unreachable_keyframe_ends_the_episode_as_execution_failure(td_env, tmp_path):
+    write_suite(tmp_path / "suites", episodes=1, seeds=(0,))
+    out = tmp_path / "run"
+    r = lexibench("run", "--suite", "tiny", "--backbone", "unreachable", "--out", str(out), "--quiet", env=td_env)
+    assert r.returncode == 0, r.stderr
+    recs = _records(out)
+    assert {x["reason"] for x in recs} == {"execution_failed"} and all(x["keyframes"] == 1 for x in recs)
+
+
+def test_a_crashed_worker_loses_only_its_episode(td_env, tmp_path):
+    write_suite(tmp_path / "suites")
+    out = tmp_path / "run"
+    r = lexibench("run", "--suite", "tiny", "--backbone", "oracle", "--backbone-option", "crash_every=5",
+                  "--workers", "2", "--out", str(out), "--quiet", env=td_env)
+    assert r.returncode == 0, r.stderr
+    recs = _records(out)
+    assert len(recs) == 24 and len({x["key"] for x in recs}) == 24
+    crashed = [x for x in recs if x["reason"] == "worker_crashed"]
+    assert crashed and all(x["env_seed"] % 5 == 0 for x in crashed)
+
+
+def test_resume_after_sigkill_loses_and_duplicates_nothing(td_env, tmp_path):
+    write_suite(tmp_path / "suites", episodes=10)
+    args = ["run", "--suite", "tiny", "--backbone", "oracle", "--backbone-option", "noise=0.015",
+            "--backbone-option", "delay=0.02", "--run-id", "killed", "--quiet"]
+    run_dir = Path(td_env["LEXIBENCH_RESULTS"]) / "killed"
+    proc = subprocess.Popen([sys.executable, "-m", "lexibench", *args], env=td_env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True)
+    deadline = time.time() + 60
+    while time.time() < deadline:
+        if (run_dir / "episodes.jsonl").exists() and len(_records(run_dir)) >= 15:
+            break
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    partial = _records(run_dir)
+    assert 15 <= len(partial) < 60
+    # simulate a kill in the middle of a write: half a line at the end
+    with open(run_dir / "episodes.jsonl", "a") as f:
+        f.write('{"arm": "oracle", "key": "reach/0/')
+    r = lexibench(*args, env=td_env)  # the same --run-id resumes
+    assert r.returncode == 0, r.stderr
+    recs = _records(run_dir)
+    assert len(recs) == 60 and len({x["key"] for x in recs}) == 60
+    # the resumed run equals an uninterrupted one, records and tables
+    fresh = tmp_path / "fresh"
+    r = lexibench(*args[:-3], "--out", str(fresh), "--quiet", env=td_env)
+    assert r.returncode == 0, r.stderr
+    assert _strip(recs) == _strip(_records(fresh))
+    t1 = lexibench("export", str(run_dir), "--format", "csv", env=td_env).stdout
+    t2 = lexibench("export", str(fresh), "--format", "csv", env=td_env).stdout
+    assert t1 == t2 and t1.startswith("method,task,split,mean,std,n_seeds,n_episodes")
+    man = json.loads((run_dir / "manifest.json").read_text())
+    assert man["completed"] == 60 and man["status"] == "complete" and man["resumed_at"]
+
+
+def test_resume_refuses_a_different_configuration(td_env, tmp_path):
+    write_suite(tmp_path / "suites", episodes=2)
+    base = ["run", "--suite", "tiny", "--backbone", "oracle", "--run-id", "x", "--quiet"]
+    assert lexibench(*base, env=td_env).returncode == 0
+    r = lexibench(*base, "--episodes", "3", env=td_env)
+    assert r.returncode == 2 and "different configuration" in r.stderr and "episodes" in r.stderr
+    # without --resume, the default run id of an existing run is refused, not overwritten
+    r1 = lexibench("run", "--suite", "tiny", "--backbone", "oracle", "--quiet", env=td_env)
+    r2 = lexibench("run", "--suite", "tiny", "--backbone", "oracle", "--quiet", env=td_env)
+    assert r1.returncode == 0 and r2.returncode == 2 and "--resume" in r2.stderr
+    r3 = lexibench("run", "--suite", "tiny", "--backbone", "oracle", "--quiet", "--resume", env=td_env)
+    assert r3.returncode == 0
+
+
+def test_duplicate_records_are_rejected(tmp_path):
+    p = tmp_path / "episodes.jsonl"
+    line = json.dumps({"arm": "a", "key": "t/0/0", "success": True})
+    p.write_text(line + "\n" + line + "\n")
+    with pytest.raises(RunStoreError, match="duplicate record"):
+        read_records(p)
+    p.write_text("not json\n" + line + "\n")
+    with pytest.raises(RunStoreError, match="line 1"):
+        read_records(p)
+
+
+def test_two_arms_compared_on_one_plan(td_env, tmp_path):
+    write_suite(tmp_path / "suites", episodes=8)
+    abl = tmp_path / "abl.yaml"
+    abl.write_text("name: noise\nbackbone: oracle\narms:\n"
+                   "  - {name: precise, backbone_options: {noise: 0.002}}\n"
+                   "  - {name: sloppy, backbone_options: {noise: 0.02}}\n")
+    out = tmp_path / "abl"
+    r = lexibench("ablate", "--suite", "tiny", "--ablation", str(abl), "--out", str(out), "--quiet", env=td_env)
+    assert r.returncode == 0, r.stderr
+    recs = _records(out)
+    assert len(recs) == 2 * 48
+    by = {(x["arm"], x["key"]): x["env_seed"] for x in recs}
+    assert all(by[("precise", k)] == by[("sloppy", k)] for (_, k) in by)
+    r = lexibench("table", str(out), "--baseline", "precise", env=td_env)
+    assert r.returncode == 0 and "gain vs precise" in r.stdout and "p=" in r.stdout
