@@ -43,3 +43,13 @@ def td_env(testdouble_site, tmp_path, monkeypatch):
     plugins._REGISTRY = None
 
 
+
+
+def pytest_collection_modifyitems(config, items):
+    """Slow end-to-end tests run in CI (CI=true) or with LEXIBENCH_SLOW=1; skipped otherwise."""
+    if os.environ.get("CI") == "true" or os.environ.get("LEXIBENCH_SLOW") == "1":
+        return
+    skip = pytest.mark.skip(reason="slow: set LEXIBENCH_SLOW=1 (CI=true runs it)")
+    for item in items:
+        if "slow" in item.keywords:
+            item.add_marker(skip)
