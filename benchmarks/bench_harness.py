@@ -88,9 +88,11 @@ def main() -> None:
 
     class ReuseWorker(SerialExecutor):
         # the harness run reuses the already-built worker so both sides pay the same build cost (none)
-        def run(self, cfg, items):
-            for item in items:
-                yield worker.run(item)
+        def start(self, cfg, n_items):
+            self.worker = worker
+
+        def shutdown(self):
+            pass
 
     bare, harness = [], []
     with tempfile.TemporaryDirectory() as tmp:

@@ -76,30 +76,34 @@ def evaluate(config: RunConfig, run_dir: Path, workers: int = 1, show_progress: 
     store = RunStore(run_dir)
     plan = config.plan()
     planned = len(plan) * len(config.arms)
-    done_records = store.open(config.to_dict(), config.digest(), planned, {
-        "environment": environment_info(), "plugins": plugin_provenance(registry), "workers": workers,
-    })
-    items = pending_items(config, [(r["arm"], r["key"]) for r in done_records])
-    planned_per_task: dict[str, int] = {}
-    for k in plan:
-        planned_per_task[k.task] = planned_per_task.get(k.task, 0) + len(config.arms)
-    done_per_task: dict[str, tuple[int, int]] = {}
-    for r in done_records:
-        d, s = done_per_task.get(r["task"], (0, 0))
-        done_per_task[r["task"]] = (d + 1, s + int(bool(r["success"])))
+    done = store.existing_records(config.to_dict(), config.digest())
+    items = pending_items(config, [(r["arm"], r["key"]) for r in done])
     executor = executor or make_executor(workers)
-    view = TaskProgress(planned_per_task, done_per_task) if show_progress else NullProgress()
     ran = 0
     status = "interrupted"
-    try:
-        with view:
-            for record in executor.run(config, items):
-                store.append(record)
-                ran += 1
-                view.update(record)
-                if on_record is not None:
-                    on_record(record)
-        status = "complete" if store.manifest["completed"] >= planned else "incomplete"
-    finally:
-        store.close(status)
+    with executor:
+        if items:
+            executor.start(config, len(items))  # builds everything before anything is written
+        done = store.open(config.to_dict(), config.digest(), planned, {
+            "environment": environment_info(), "plugins": plugin_provenance(registry), "workers": workers,
+        })
+        planned_per_task: dict[str, int] = {}
+        for k in plan:
+            planned_per_task[k.task] = planned_per_task.get(k.task, 0) + len(config.arms)
+        done_per_task: dict[str, tuple[int, int]] = {}
+        for r in done:
+            d, s = done_per_task.get(r["task"], (0, 0))
+            done_per_task[r["task"]] = (d + 1, s + int(bool(r["success"])))
+        view = TaskProgress(planned_per_task, done_per_task) if show_progress and items else NullProgress()
+        try:
+            with view:
+                for record in executor.run(items):
+                    store.append(record)
+                    ran += 1
+                    view.update(record)
+                    if on_record is not None:
+                        on_record(record)
+            status = "complete" if store.manifest["completed"] >= planned else "incomplete"
+        finally:
+            store.close(status)
     return RunSummary(run_dir, planned, store.manifest["completed"], ran, status)

@@ -1,10 +1,12 @@
 """Executors: run work items (arm x episode key) serially or on a pool of worker processes.
 
 Every worker builds its simulator and its policies once and then runs shards of the
-plan. Only the driver (the caller iterating over :meth:`Executor.run`) writes records and
-shows progress. A worker process that dies (a segfault in native code, the OOM killer)
-costs only the episode it was running, recorded as ``worker_crashed``; the rest of its
-shard goes back into the queue and a new worker takes over.
+plan. :meth:`Executor.start` builds everything before the driver writes anything, so a
+bad option or a missing checkpoint fails with one line and leaves no run directory
+behind. Only the driver (the caller iterating over :meth:`Executor.run`) writes records
+and shows progress. A worker process that dies (a segfault in native code, the OOM
+killer) costs only the episode it was running, recorded as ``worker_crashed``; the rest
+of its shard goes to another worker, and a new worker takes its place.
 """
 
 from __future__ import annotations
@@ -14,7 +16,6 @@ import multiprocessing as mp
 import multiprocessing.connection as mp_connection
 import os
 import time
-import traceback
 from typing import Any, Iterator, Sequence
 
 from .errors import LexibenchError
@@ -41,13 +42,19 @@ class EpisodeWorker:
 
     def __init__(self, config: RunConfig, registry: Registry | None = None):
         registry = registry or get_registry()
-        self.sim: Simulator = registry.build("simulator", config.simulator, **config.simulator_options)
-        self.sim.check()
-        self.tasks = {t.name: t for t in config.task_specs()}
-        for task in self.tasks.values():
-            self.sim.validate_task(task)
-        self.policies = {arm.name: build_policy(registry, arm) for arm in config.arms}
         self.config = config
+        self.policies: dict[str, Policy] = {}
+        self.sim: Simulator = registry.build("simulator", config.simulator, **config.simulator_options)
+        try:
+            self.sim.check()
+            self.tasks = {t.name: t for t in config.task_specs()}
+            for task in self.tasks.values():
+                self.sim.validate_task(task)
+            for arm in config.arms:
+                self.policies[arm.name] = build_policy(registry, arm)
+        except BaseException:
+            self.close()
+            raise
 
     def run(self, item: WorkItem) -> dict[str, Any]:
         """Run one work item and return its record."""
@@ -64,10 +71,25 @@ class EpisodeWorker:
 
 
 class Executor:
-    """Runs work items and yields one record per finished item, in completion order."""
+    """Builds workers (:meth:`start`), runs items (:meth:`run`), releases them (:meth:`shutdown`)."""
 
-    def run(self, config: RunConfig, items: Sequence[WorkItem]) -> Iterator[dict[str, Any]]:
+    def start(self, config: RunConfig, n_items: int) -> None:
+        """Build every worker; raise :class:`LexibenchError` if one cannot be built."""
         raise NotImplementedError
+
+    def run(self, items: Sequence[WorkItem]) -> Iterator[dict[str, Any]]:
+        """Yield one record per item, in completion order."""
+        raise NotImplementedError
+
+    def shutdown(self) -> None:
+        """Stop the workers and release their resources."""
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.shutdown()
+        return False
 
 
 class SerialExecutor(Executor):
@@ -75,17 +97,20 @@ class SerialExecutor(Executor):
 
     def __init__(self, registry: Registry | None = None):
         self.registry = registry
+        self.worker: EpisodeWorker | None = None
 
-    def run(self, config: RunConfig, items: Sequence[WorkItem]) -> Iterator[dict[str, Any]]:
-        if not items:
-            return
-        worker = EpisodeWorker(config, self.registry)
-        try:
-            for shard in make_shards(items, 1):
-                for item in shard:
-                    yield worker.run(item)
-        finally:
-            worker.close()
+    def start(self, config: RunConfig, n_items: int) -> None:
+        self.worker = EpisodeWorker(config, self.registry)
+
+    def run(self, items: Sequence[WorkItem]) -> Iterator[dict[str, Any]]:
+        for shard in make_shards(items, 1):
+            for item in shard:
+                yield self.worker.run(item)
+
+    def shutdown(self) -> None:
+        if self.worker is not None:
+            self.worker.close()
+            self.worker = None
 
 
 def _worker_main(wid: int, config: RunConfig, conn) -> None:
@@ -96,11 +121,8 @@ def _worker_main(wid: int, config: RunConfig, conn) -> None:
     """
     try:
         worker = EpisodeWorker(config)
-    except LexibenchError as exc:
-        conn.send(("init_error", str(exc)))
-        return
     except Exception as exc:
-        conn.send(("init_error", f"{type(exc).__name__}: {exc}\n{traceback.format_exc()}"))
+        conn.send(("init_error", str(exc) if isinstance(exc, LexibenchError) else f"{type(exc).__name__}: {exc}"))
         return
     try:
         while True:
@@ -134,98 +156,111 @@ def _thread_env(threads: int):
 
 
 class ProcessPoolExecutor(Executor):
-    """N spawned worker processes pulling shuffled shards from a queue."""
+    """N spawned worker processes; the driver hands each idle worker its next shard.
 
-    def __init__(self, workers: int, start_method: str = "spawn", poll_s: float = 0.2):
+    Each worker has its own pipe, so the driver always knows which items a worker holds
+    and can give them to another worker if it dies.
+    """
+
+    def __init__(self, workers: int, start_method: str = "spawn", poll_s: float = 0.5):
         if workers < 1:
             raise LexibenchError(f"--workers must be at least 1, got {workers}")
         self.workers = workers
         self.ctx = mp.get_context(start_method)
         self.poll_s = poll_s
+        self.procs: dict[int, Any] = {}
+        self.conns: dict[int, Any] = {}
+        self.idle: list[int] = []
+        self._next_wid = 0
 
-    def run(self, config: RunConfig, items: Sequence[WorkItem]) -> Iterator[dict[str, Any]]:
-        if not items:
-            return
-        # The driver hands each idle worker its next shard over the worker's own pipe, so it
-        # always knows what a worker holds and can requeue it if the worker dies.
-        pending = make_shards(items, self.workers)
-        n = min(self.workers, len(pending))
-        procs: dict[int, Any] = {}
-        conns: dict[int, Any] = {}
-        holding: dict[int, list[WorkItem]] = {}  # worker -> items of its shard not yet finished
-        started: set[int] = set()  # workers that finished building
-        remaining = len(items)
-        next_wid = 0
-        threads = max(1, (os.cpu_count() or 1) // n)
+    def _spawn(self) -> int:
+        parent, child = self.ctx.Pipe()
+        threads = max(1, (os.cpu_count() or 1) // self.n)
+        with _thread_env(threads):
+            p = self.ctx.Process(target=_worker_main, args=(self._next_wid, self.config, child), daemon=True)
+            p.start()
+        child.close()
+        wid = self._next_wid
+        self.procs[wid], self.conns[wid] = p, parent
+        self._next_wid += 1
+        return wid
 
-        def spawn() -> None:
-            nonlocal next_wid
-            parent, child = self.ctx.Pipe()
-            with _thread_env(threads):
-                p = self.ctx.Process(target=_worker_main, args=(next_wid, config, child), daemon=True)
-                p.start()
-            child.close()
-            procs[next_wid], conns[next_wid] = p, parent
-            next_wid += 1
-
-        for _ in range(n):
-            spawn()
+    def _await_ready(self, wid: int) -> None:
+        """Wait until worker ``wid`` has built everything; its failure is the run's failure."""
         try:
-            while remaining > 0:
-                ready = set(mp_connection.wait(list(conns.values()), timeout=self.poll_s))
-                for wid in list(conns):
-                    conn = conns[wid]
-                    if conn not in ready:
-                        continue
-                    try:
-                        kind, payload = conn.recv()
-                    except (EOFError, OSError):  # the worker died; everything it sent was read
-                        procs[wid].join(timeout=5)
-                        if wid not in started:  # dying while building would only repeat forever
-                            raise LexibenchError(f"a worker process died while building the simulator and "
-                                                 f"policies (exit code {procs[wid].exitcode})")
-                        crashed = self._reclaim(config, wid, procs[wid], holding, pending)
-                        del procs[wid], conns[wid]
-                        if crashed is not None:
-                            remaining -= 1
-                            yield crashed
-                        if remaining > 0 and len(procs) < n:
-                            spawn()
-                        continue
-                    if kind == "init_error":
-                        raise LexibenchError(payload.splitlines()[0] if payload else "a worker failed to start")
-                    if kind == "idle":
-                        started.add(wid)
-                        shard = pending.pop(0) if pending else None
-                        holding[wid] = list(shard or [])
-                        conn.send(shard)
-                    elif kind == "done":
-                        held = holding.get(wid, [])
-                        if held:
-                            held.pop(0)
-                        remaining -= 1
-                        yield payload
-        finally:
-            for wid, p in procs.items():
-                if p.is_alive():
-                    with contextlib.suppress(Exception):
-                        conns[wid].send(None)
-            deadline = time.monotonic() + 10
-            for p in procs.values():
-                p.join(timeout=max(0.0, deadline - time.monotonic()))
-                if p.is_alive():
-                    p.terminate()
-                    p.join(timeout=2)
+            kind, payload = self.conns[wid].recv()
+        except (EOFError, OSError):
+            self.procs[wid].join(timeout=5)
+            raise LexibenchError(f"a worker process died while building the simulator and policies "
+                                 f"(exit code {self.procs[wid].exitcode})") from None
+        if kind == "init_error":
+            raise LexibenchError(payload.splitlines()[0] if payload else "a worker failed to start")
+        self.idle.append(wid)
 
-    @staticmethod
-    def _reclaim(config, wid, p, holding, pending):
+    def start(self, config: RunConfig, n_items: int) -> None:
+        self.config = config
+        self.n = max(1, min(self.workers, n_items))
+        for _ in range(self.n):
+            self._spawn()
+        for wid in list(self.procs):
+            self._await_ready(wid)
+
+    def run(self, items: Sequence[WorkItem]) -> Iterator[dict[str, Any]]:
+        pending = make_shards(items, self.workers)
+        holding: dict[int, list[WorkItem]] = {}  # worker -> items of its shard not yet finished
+        remaining = len(items)
+
+        def dispatch(wid: int) -> None:
+            shard = pending.pop(0) if pending else None
+            holding[wid] = list(shard or [])
+            if shard is not None:
+                self.conns[wid].send(shard)
+            else:
+                self.idle.append(wid)
+
+        for wid in self.idle[:]:
+            self.idle.remove(wid)
+            dispatch(wid)
+        while remaining > 0:
+            busy = [c for w, c in self.conns.items() if w not in self.idle]
+            for conn in mp_connection.wait(busy, timeout=self.poll_s):
+                wid = next(w for w, c in self.conns.items() if c is conn)
+                try:
+                    kind, payload = conn.recv()
+                except (EOFError, OSError):  # the worker died; everything it sent has been read
+                    crashed = self._reclaim(wid, holding, pending)
+                    if crashed is not None:
+                        remaining -= 1
+                        yield crashed
+                    if remaining > 0:
+                        new = self._spawn()
+                        self._await_ready(new)
+                        self.idle.remove(new)
+                        dispatch(new)
+                    continue
+                if kind == "idle":
+                    dispatch(wid)
+                elif kind == "done":
+                    if holding.get(wid):
+                        holding[wid].pop(0)
+                    remaining -= 1
+                    yield payload
+            # a worker left idle for lack of work picks up shards requeued after a crash
+            while pending and self.idle:
+                dispatch(self.idle.pop(0))
+
+    def _reclaim(self, wid: int, holding: dict[int, list[WorkItem]], pending: list) -> dict[str, Any] | None:
         """A worker died: its in-flight episode becomes a crash record, the rest of its shard is requeued."""
+        p = self.procs.pop(wid)
+        self.conns.pop(wid).close()
+        p.join(timeout=5)
         held = holding.pop(wid, [])
         if not held:
             return None
         item, rest = held[0], held[1:]
         if rest:
             pending.insert(0, rest)
+        config = self.config
         return {
             "arm": item.arm, "key": str(item.key), "task": item.key.task, "seed": item.key.seed,
             "episode": item.key.episode, "split": config.suite.task(item.key.task).split,
@@ -233,6 +268,24 @@ class ProcessPoolExecutor(Executor):
             "error": f"worker process exited with code {p.exitcode}", "keyframes": 0, "sim_steps": 0,
             "steps": [], "wall_time_s": 0.0, "policy_time_s": 0.0, "sim_time_s": 0.0, "worker": wid,
         }
+
+    def shutdown(self) -> None:
+        for wid, p in self.procs.items():
+            if p.is_alive():
+                with contextlib.suppress(Exception):
+                    self.conns[wid].send(None)
+        deadline = time.monotonic() + 10
+        for p in self.procs.values():
+            p.join(timeout=max(0.0, deadline - time.monotonic()))
+            if p.is_alive():
+                p.terminate()
+                p.join(timeout=2)
+        for c in self.conns.values():
+            with contextlib.suppress(Exception):
+                c.close()
+        self.procs.clear()
+        self.conns.clear()
+        self.idle.clear()
 
 
 def make_executor(workers: int) -> Executor:

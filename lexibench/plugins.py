@@ -102,8 +102,13 @@ class Registry:
         reg = self.get(kind, name)
         try:
             obj = reg.factory(**options)
+        except LexibenchError:
+            raise
         except TypeError as exc:
             raise LexibenchError(f"{kind} {name!r} rejected its options {sorted(options)}: {exc}") from None
+        except Exception as exc:  # e.g. a missing or corrupt checkpoint
+            msg = f"{type(exc).__name__}: {exc}".splitlines()[0]
+            raise LexibenchError(f"{kind} {name!r} could not be built: {msg}") from None
         contract = KINDS[kind][1]
         if not isinstance(obj, contract):
             raise LexibenchError(

@@ -143,6 +143,23 @@ class RunStore:
         """Whether the directory already holds a run."""
         return self.manifest_path.exists()
 
+    def existing_records(self, config: dict[str, Any], digest: str) -> list[dict[str, Any]]:
+        """The records a resumed run already holds (read-only; nothing is written).
+
+        Refuses a stored configuration whose digest differs from ``digest``.
+        """
+        if not self.exists():
+            return []
+        old = load_manifest(self.path)
+        if old.get("config_digest") != digest:
+            diff = sorted(k for k in set(config) | set(old.get("config", {}))
+                          if config.get(k) != old.get("config", {}).get(k))
+            raise RunStoreError(
+                f"{self.path} holds a run with a different configuration (differs in: {', '.join(diff) or 'digest'}); "
+                "use another --run-id or --out"
+            )
+        return read_records(self.episodes_path)
+
     def open(self, config: dict[str, Any], digest: str, planned: int, extra: dict[str, Any]) -> list[dict[str, Any]]:
         """Create the run, or reopen it for resuming; returns the records already complete.
 
@@ -153,20 +170,13 @@ class RunStore:
         try:
             fcntl.flock(self._lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
+            self._lock.close()
+            self._lock = None
             raise RunStoreError(f"{self.path} is in use by another lexibench process") from None
-        records: list[dict[str, Any]] = []
+        records = self.existing_records(config, digest)
         if self.exists():
-            old = load_manifest(self.path)
-            if old.get("config_digest") != digest:
-                diff = sorted(k for k in set(config) | set(old.get("config", {}))
-                              if config.get(k) != old.get("config", {}).get(k))
-                raise RunStoreError(
-                    f"{self.path} holds a run with a different configuration (differs in: {', '.join(diff) or 'digest'}); "
-                    "use another --run-id or --out"
-                )
-            records = read_records(self.episodes_path)
             self._truncate_partial_line()
-            self.manifest = old
+            self.manifest = load_manifest(self.path)
             self.manifest.setdefault("resumed_at", []).append(now())
         else:
             self.manifest = {

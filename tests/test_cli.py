@@ -1,0 +1,115 @@
+"""The command line: one clear line and exit 2 for bad input; tables and exports."""
+
+import csv
+import io
+import json
+
+import pytest
+
+from .helpers import lexibench, write_suite
+
+
+def _one_line_error(r, *fragments):
+    assert r.returncode == 2, (r.returncode, r.stdout, r.stderr)
+    err = r.stderr.strip()
+    assert "Traceback" not in err
+    assert err.count("\n") == 0 or err.startswith("Usage:"), err
+    for f in fragments:
+        assert f in err, (f, err)
+
+
+@pytest.fixture
+def suite(td_env, tmp_path):
+    write_suite(tmp_path / "suites", episodes=3)
+    return td_env
+
+
+@pytest.mark.parametrize("args, fragments", [
+    (["run", "--suite", "tiny", "--backbone", "nope"], ["unknown backbone 'nope'", "oracle"]),
+    (["run", "--suite", "nosuch", "--backbone", "oracle"], ["unknown suite 'nosuch'"]),
+    (["run", "--suite", "tiny", "--backbone", "oracle", "--tasks", "zzz"], ["unknown task(s) ['zzz']"]),
+    (["run", "--suite", "tiny", "--backbone", "oracle", "--backbone-option", "wings=3"], ["rejected its options"]),
+    (["run", "--suite", "tiny", "--backbone", "oracle", "--planner", "p"], ["--planner is only used with --lexicon"]),
+    (["run", "--suite", "tiny", "--backbone", "oracle", "--lexicon"], ["unknown wrapper 'lexiconvla'"]),
+    (["table", "/nonexistent/run"], ["not a lexibench run directory"]),
+    (["table", "--reference", "nope"], ["unknown reference 'nope'"]),
+    (["ablate", "--suite", "tiny", "--ablation", "nope"], ["unknown ablation 'nope'"]),
+])
+def test_bad_input_is_one_line_exit_2(suite, args, fragments):
+    _one_line_error(lexibench(*args, env=suite), *fragments)
+
+
+@pytest.mark.parametrize("flag", [["--workers", "0"], ["--episodes", "-1"], ["--seeds", "a,b"], ["--seeds", "1,1"]])
+def test_flags_out_of_range_exit_2(suite, flag):
+    r = lexibench("run", "--suite", "tiny", "--backbone", "oracle", *flag, env=suite)
+    assert r.returncode == 2 and "Traceback" not in r.stderr and "Invalid value" in r.stderr
+
+
+def test_malformed_suite_via_run_names_file_and_key(td_env, tmp_path):
+    p = tmp_path / "suites" / "bad.yaml"
+    p.write_text("name: bad\ntasks:\n  - {name: a, sim_task: Reach-v0, split: seen, instruction: x, colour: red}\n")
+    _one_line_error(lexibench("run", "--suite", "bad", "--backbone", "oracle", env=td_env),
+                    str(p), "tasks[0].colour", "unknown key")
+
+
+def test_corrupt_records_are_reported_not_crashed_on(suite, tmp_path):
+    out = tmp_path / "run"
+    assert lexibench("run", "--suite", "tiny", "--backbone", "oracle", "--out", str(out), "--quiet",
+                     env=suite).returncode == 0
+    lines = (out / "episodes.jsonl").read_text().splitlines()
+    (out / "episodes.jsonl").write_text("\n".join([lines[0], "garbage", *lines[1:]]) + "\n")
+    _one_line_error(lexibench("table", str(out), env=suite), "line 2 is not a valid episode record")
+    # resuming refuses too, and leaves the file as it was
+    before = (out / "episodes.jsonl").read_text()
+    _one_line_error(lexibench("run", "--suite", "tiny", "--backbone", "oracle", "--out", str(out), env=suite),
+                    "line 2")
+    assert (out / "episodes.jsonl").read_text() == before
+
+
+def test_exports(suite, tmp_path):
+    a, b = tmp_path / "a", tmp_path / "b"
+    for out, noise in ((a, "0.02"), (b, "0.001")):
+        r = lexibench("run", "--suite", "tiny", "--backbone", "oracle", "--backbone-option", f"noise={noise}",
+                      "--out", str(out), "--quiet", env=suite)
+        assert r.returncode == 0, r.stderr
+    runs = [str(a), str(b)]
+    csv_text = lexibench("export", *runs, "--format", "csv", env=suite).stdout
+    rows = list(csv.DictReader(io.StringIO(csv_text)))
+    assert list(rows[0]) == ["method", "task", "split", "mean", "std", "n_seeds", "n_episodes"]
+    assert len(rows) == 4 and {r["n_seeds"] for r in rows} == {"3"} and {r["n_episodes"] for r in rows} == {"9"}
+    tex = lexibench("export", *runs, "--format", "latex", env=suite).stdout
+    assert r"\toprule" in tex and r"\bottomrule" in tex and r"\mathbf{" in tex
+    target = tmp_path / "t.json"
+    r = lexibench("export", *runs, "--format", "json", "-o", str(target), "--baseline", "oracle [a]", env=suite)
+    assert r.returncode == 0, r.stderr
+    data = json.loads(target.read_text())
+    assert {g["group"] for g in data["groups"]} == {"unseen", "seen", "overall"}
+    assert data["comparisons"] and all(c["base"] == "oracle [a]" for c in data["comparisons"])
+    md = lexibench("export", *runs, "--format", "markdown", env=suite).stdout
+    assert "| Method" in md
+    _one_line_error(lexibench("export", *runs, "--format", "csv", "-o", "/nonexistent/dir/x.csv", env=suite),
+                    "cannot write")
+
+
+def test_reference_tables_print_labelled(suite):
+    r = lexibench("table", "--reference", "table1_main", env=suite)
+    assert r.returncode == 0, r.stderr
+    assert "published RLBench numbers" in r.stdout and "34.17 ± 2.02" in r.stdout
+    r = lexibench("table", "--reference", "table15_unseen_per_task", env=suite)
+    assert r.returncode == 0 and "basketball_in_hoop" in r.stdout
+
+
+def test_suites_list_and_show(suite):
+    r = lexibench("suites", env=suite)
+    assert r.returncode == 0 and "tiny" in r.stdout
+    r = lexibench("suites", "show", "tiny", env=suite)
+    assert r.returncode == 0 and "max_keyframes: 3" in r.stdout and "digest:" in r.stdout
+
+
+@pytest.mark.parametrize("workers", ["1", "2"])
+def test_a_worker_that_cannot_be_built_leaves_no_run_behind(suite, tmp_path, workers):
+    out = tmp_path / "never"
+    r = lexibench("run", "--suite", "tiny", "--backbone", "oracle", "--backbone-option", "wings=3",
+                  "--workers", workers, "--out", str(out), env=suite)
+    _one_line_error(r, "rejected its options ['wings']")
+    assert not out.exists()
