@@ -91,6 +91,13 @@ def _run_common(f):
         click.option("--episodes", type=click.IntRange(min=1), help="Episodes per task and seed (default: the suite's, 25)."),
         click.option("--tasks", "task_names", callback=_tasks, help="Comma-separated subset of the suite's tasks."),
         click.option("--workers", type=click.IntRange(min=1), default=1, show_default=True, help="Worker processes."),
+        click.option("--executor", "executor_kind", type=click.Choice(["local", "ray"]), default="local",
+                     show_default=True, help="local: serial or a process pool; ray: Ray actors."),
+        click.option("--address", help="Ray cluster address (default: a private local cluster on loopback)."),
+        click.option("--ray-num-cpus", type=click.FloatRange(min=0, min_open=True), default=1.0, show_default=True,
+                     help="CPUs per Ray worker."),
+        click.option("--ray-num-gpus", type=click.FloatRange(min=0), default=0.0, show_default=True,
+                     help="GPUs (or a fraction) per Ray worker, for policy inference."),
         click.option("--out", type=click.Path(file_okay=False), help="Run directory (default: results/RUN_ID)."),
         click.option("--run-id", help="Run id; an existing run with this id is resumed."),
         click.option("--resume", is_flag=True, help="Complete an existing run of the same command."),
@@ -103,9 +110,10 @@ def _run_common(f):
     return f
 
 
-def _execute(suite_name, seeds, episodes, task_names, workers, out, run_id, resume, sim_options, quiet,
-             as_json, arms, extra: dict[str, Any] | None = None) -> None:
+def _execute(suite_name, seeds, episodes, task_names, workers, executor_kind, address, ray_num_cpus, ray_num_gpus,
+             out, run_id, resume, sim_options, quiet, as_json, arms) -> None:
     from .evaluate import default_run_id, evaluate, results_root
+    from .executors import make_executor
     from .protocol import RunConfig
     from .report import build_tables, render_text, to_json
     from .suite import resolve_suite
@@ -122,7 +130,8 @@ def _execute(suite_name, seeds, episodes, task_names, workers, out, run_id, resu
     if (run_dir / "manifest.json").exists() and not (resume or explicit):
         raise LexibenchError(f"{run_dir} already holds this run; add --resume to complete it, "
                              "or --run-id/--out for a new one")
-    summary = evaluate(config, run_dir, workers=workers, show_progress=not (quiet or as_json))
+    executor = make_executor(workers, executor_kind, address, ray_num_cpus, ray_num_gpus)
+    summary = evaluate(config, run_dir, workers=workers, show_progress=not (quiet or as_json), executor=executor)
     if as_json:
         tables = build_tables([str(run_dir)])
         click.echo(json.dumps({"run_dir": str(run_dir), "planned": summary.planned, "completed": summary.completed,
@@ -141,29 +150,30 @@ def _execute(suite_name, seeds, episodes, task_names, workers, out, run_id, resu
 @click.option("--lexicon", is_flag=True, help="Wrap the backbone with LexiconVLA.")
 @click.option("--planner", default=None, help="Planner plugin for --lexicon.")
 @click.option("--wrapper", default="lexiconvla", show_default=True, help="Wrapper plugin used by --lexicon.")
-def run(suite_name, seeds, episodes, task_names, workers, out, run_id, resume, sim_options, quiet, as_json,
-        backbone, backbone_options, lexicon, planner, wrapper):
+def run(suite_name, seeds, episodes, task_names, workers, executor_kind, address, ray_num_cpus, ray_num_gpus, out,
+        run_id, resume, sim_options, quiet, as_json, backbone, backbone_options, lexicon, planner, wrapper):
     """Evaluate one backbone (optionally with the lexicon) on a suite."""
     from .evaluate import arm_from_cli
 
     if planner and not lexicon:
         raise LexibenchError("--planner is only used with --lexicon")
     arm = arm_from_cli(backbone, lexicon, planner, wrapper, backbone_options)
-    _execute(suite_name, seeds, episodes, task_names, workers, out, run_id, resume, sim_options, quiet, as_json, [arm])
+    _execute(suite_name, seeds, episodes, task_names, workers, executor_kind, address, ray_num_cpus, ray_num_gpus,
+             out, run_id, resume, sim_options, quiet, as_json, [arm])
 
 
 @cli.command()
 @_run_common
 @click.option("--ablation", "ablation_name", required=True, help="Ablation file or name in suites/ablations/.")
 @click.option("--backbone", default=None, help="Backbone for arms that do not name one.")
-def ablate(suite_name, seeds, episodes, task_names, workers, out, run_id, resume, sim_options, quiet, as_json,
-           ablation_name, backbone):
+def ablate(suite_name, seeds, episodes, task_names, workers, executor_kind, address, ray_num_cpus, ray_num_gpus,
+           out, run_id, resume, sim_options, quiet, as_json, ablation_name, backbone):
     """Evaluate every arm of an ablation on one plan (identical episodes for every arm)."""
     from .ablation import load_ablation
 
     ablation = load_ablation(ablation_name, backbone)
-    _execute(suite_name, seeds, episodes, task_names, workers, out, run_id, resume, sim_options, quiet, as_json,
-             ablation.arms)
+    _execute(suite_name, seeds, episodes, task_names, workers, executor_kind, address, ray_num_cpus, ray_num_gpus,
+             out, run_id, resume, sim_options, quiet, as_json, ablation.arms)
 
 
 @cli.command()

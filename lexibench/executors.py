@@ -70,6 +70,17 @@ class EpisodeWorker:
             self.sim.close()
 
 
+def crash_record(config: RunConfig, item: WorkItem, worker: int, error: str) -> dict[str, Any]:
+    """The record of an episode whose worker died under it (reason ``worker_crashed``)."""
+    return {
+        "arm": item.arm, "key": str(item.key), "task": item.key.task, "seed": item.key.seed,
+        "episode": item.key.episode, "split": config.suite.task(item.key.task).split,
+        "env_seed": config.env_seed(item.key), "success": False, "reason": "worker_crashed",
+        "error": error, "keyframes": 0, "sim_steps": 0, "steps": [],
+        "wall_time_s": 0.0, "policy_time_s": 0.0, "sim_time_s": 0.0, "worker": worker,
+    }
+
+
 class Executor:
     """Builds workers (:meth:`start`), runs items (:meth:`run`), releases them (:meth:`shutdown`)."""
 
@@ -260,14 +271,7 @@ class ProcessPoolExecutor(Executor):
         item, rest = held[0], held[1:]
         if rest:
             pending.insert(0, rest)
-        config = self.config
-        return {
-            "arm": item.arm, "key": str(item.key), "task": item.key.task, "seed": item.key.seed,
-            "episode": item.key.episode, "split": config.suite.task(item.key.task).split,
-            "env_seed": config.env_seed(item.key), "success": False, "reason": "worker_crashed",
-            "error": f"worker process exited with code {p.exitcode}", "keyframes": 0, "sim_steps": 0,
-            "steps": [], "wall_time_s": 0.0, "policy_time_s": 0.0, "sim_time_s": 0.0, "worker": wid,
-        }
+        return crash_record(self.config, item, wid, f"worker process exited with code {p.exitcode}")
 
     def shutdown(self) -> None:
         for wid, p in self.procs.items():
@@ -288,6 +292,15 @@ class ProcessPoolExecutor(Executor):
         self.idle.clear()
 
 
-def make_executor(workers: int) -> Executor:
-    """Serial for one worker, a process pool otherwise."""
+def make_executor(workers: int, kind: str = "local", address: str | None = None, num_cpus: float = 1.0,
+                  num_gpus: float = 0.0) -> Executor:
+    """``local``: serial for one worker, a process pool otherwise; ``ray``: Ray actors."""
+    if kind == "ray":
+        from .ray_executor import RayExecutor
+
+        return RayExecutor(workers, address=address, num_cpus=num_cpus, num_gpus=num_gpus)
+    if kind != "local":
+        raise LexibenchError(f"unknown executor {kind!r} (local, ray)")
+    if address:
+        raise LexibenchError("--address is only used with --executor ray")
     return SerialExecutor() if workers == 1 else ProcessPoolExecutor(workers)

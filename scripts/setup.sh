@@ -30,7 +30,7 @@ if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ]; then
 fi
 say "installing torch 2.13.0 (CPU wheel; pinned first so nothing pulls a CUDA build)"
 pip_install "torch==2.13.0"
-say "installing lexibench and its plugins (editable, with test extras)"
-pip_install -e ".[dev]"
+say "installing lexibench and its plugins (editable, with the test and Ray extras)"
+pip_install -e ".[dev,ray]"
 echo "$want" > "$stamp"
 say "done"
