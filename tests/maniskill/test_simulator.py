@@ -119,8 +119,8 @@ def test_pick_and_place_success_is_judged_by_evaluate(sim):
     assert results[0].success is False
     # The grasp keyframe closed the gripper: state flag and contact forces show it.
     traj = results[1].trajectory
-    assert traj["gripper_closed"][0, 0] == 0.0 or traj["gripper_closed"][-1, 0] == 1.0
-    assert traj["gripper_closed"][-1, 0] == 1.0
+    assert traj["gripper_closed"][0, 0] == 0.0  # the motion runs with the gripper still open
+    assert traj["gripper_closed"][-1, 0] == 1.0  # then it closes
     forces = traj["gripper_contact_forces"][-1]
     assert np.linalg.norm(forces[:3]) > 1.0 and np.linalg.norm(forces[3:]) > 1.0
     assert results[-1].observation.proprio["gripper_open"] is False
@@ -318,3 +318,19 @@ def test_random_policy_is_seeded_and_in_bounds():
         tool_z = np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)])
         assert np.degrees(np.arccos(-tool_z[2])) <= 15.0 + 1e-6
     assert {x.gripper_open for x in a + c} == {True, False}
+
+
+def test_random_policy_episode_runs_through_the_simulator(sim):
+    from lexibench.interfaces import EpisodeContext
+    from lexibench_plugins.maniskill.random_policy import RandomPolicy
+
+    policy = RandomPolicy()
+    obs = sim.reset(SPEC, env_seed=21, instruction="")
+    policy.reset(EpisodeContext(task=SPEC, instruction="", env_seed=21, episode_key="k", max_keyframes=25))
+    for i in range(6):
+        result = sim.step(policy.act(obs))
+        assert isinstance(result.status, ExecutionStatus)
+        assert 0 <= result.sim_steps <= sim.max_steps_per_keyframe
+        assert all(len(v) == result.sim_steps for v in result.trajectory.values())
+        obs = result.observation
+        assert obs.keyframe_index == i + 1 and obs.last_status is result.status
