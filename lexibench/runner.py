@@ -54,6 +54,9 @@ def run_episode(sim: Simulator, policy: Policy, task: TaskSpec, key: EpisodeKey,
     try:
         t0 = time.perf_counter()
         obs = sim.reset(task, env_seed, instruction)
+        # a simulator may fill the instruction's placeholders from the scene's variation
+        instruction = obs.instruction or instruction
+        record["instruction"] = instruction
         stage = "policy"
         policy.reset(EpisodeContext(
             task=task, instruction=instruction, env_seed=env_seed, episode_key=str(key),

@@ -189,7 +189,7 @@ class ManiSkillSimulator(Simulator):
 
             cached.robot_ids = robot_segmentation_ids(env)
         self._current, self._ms_task, self._task = cached, ms_task, task
-        self._instruction = instruction
+        self._instruction = _format_instruction(instruction, env, task.sim_task)
         self._keyframe = 0
         return self.observe(last_status=None)
 
@@ -307,3 +307,19 @@ def _missing_assets(env_id: str) -> list[str]:
         if any(not assets.is_data_source_downloaded(i) for i in ids):
             missing.append(asset_id)
     return missing
+
+
+def _format_instruction(template: str, env, sim_task: str) -> str:
+    """Fill a variation's placeholders (``"open the {drawer} drawer"``) from the scene.
+
+    Tasks with scene variations (which drawer, which colour) define
+    ``instruction_fields()`` on their env, so the instruction always names what this
+    episode's scene actually asks for.
+    """
+    fields = getattr(env, "instruction_fields", None)
+    values = fields() if callable(fields) else {}
+    try:
+        return template.format(**values)
+    except (KeyError, IndexError, ValueError) as exc:
+        raise LexibenchError(f"instruction {template!r} of {sim_task} names a field the scene does not "
+                             f"provide ({exc}; fields: {sorted(values)})") from None

@@ -26,6 +26,14 @@ class ExpertKeyframe:
     object: str = ""
 
 
+#: Phase completion predicates: given the env right after reset (so the episode's
+#: variation is known), one predicate per expert phase, in order. Each takes the env and
+#: says whether that phase's effect holds now (grasp: the object is held; lift: it is
+#: above its support by a margin; pull: the joint opened past a fraction of its range).
+#: The privileged monitor and the diagnostic probe judge subtasks with them, so they
+#: must agree with the expert's phases.
+PhaseChecks = Callable[[Any], list[Callable[[Any], bool]]]
+
 #: An expert: given the simulator (privileged access to the unwrapped env), yields keyframes.
 #: Each yielded keyframe has been executed when the generator resumes, so the expert may
 #: re-read the scene state (closed loop).
@@ -44,8 +52,18 @@ class MSTask:
     make_kwargs: dict[str, Any] = field(default_factory=dict)
     #: Why the task is refused here (e.g. it needs downloaded assets); None when it runs.
     unavailable: str | None = None
-    #: The phase labels the expert emits, in order (for the dataset's phase-count prior).
-    phases: tuple[str, ...] = ()
+    #: The phase labels the expert emits, in order (for the dataset's phase-count prior);
+    #: a callable ``env -> tuple`` where the count depends on the variation (how many buttons).
+    phases: tuple[str, ...] | Callable[[Any], tuple[str, ...]] = ()
+    #: One completion predicate per phase (see :data:`PhaseChecks`); None until written.
+    phase_checks: PhaseChecks | None = None
+    #: The objects each phase acts on, in order (parallel to ``phases``).
+    phase_objects: tuple[str, ...] = ()
+
+
+    def phases_for(self, env: Any) -> tuple[str, ...]:
+        """The phase labels of the episode ``env`` was reset to."""
+        return tuple(self.phases(env)) if callable(self.phases) else tuple(self.phases)
 
 
 TASKS: dict[str, MSTask] = {}
