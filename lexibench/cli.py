@@ -254,11 +254,23 @@ def suites(ctx):
 
 @suites.command("show")
 @click.argument("name")
-def suites_show(name):
-    """Print one suite, resolved (defaults filled in)."""
+@click.option("--render", "render_dir", type=click.Path(file_okay=False),
+              help="Write a start and an end image per task (one rollout) and a README.md gallery here.")
+@click.option("--backbone", default="expert", show_default=True, help="Backbone of the gallery rollouts.")
+@click.option("--image-size", type=click.IntRange(min=32, max=2048), default=256, show_default=True)
+def suites_show(name, render_dir, backbone, image_size):
+    """Print one suite, resolved (defaults filled in); with --render, a gallery of its tasks."""
     from .suite import resolve_suite
 
     s = resolve_suite(name)
+    if render_dir:
+        from .gallery import render_gallery
+
+        rows = render_gallery(s, Path(render_dir), backbone, {"image_size": image_size},
+                              progress=lambda r: click.echo(f"{r['task']}: {'success' if r['success'] else 'FAILED'} "
+                                                            f"in {r['keyframes']} keyframes", err=True))
+        click.echo(f"gallery of {len(rows)} tasks written to {Path(render_dir) / 'README.md'}")
+        return
     click.echo(yaml.safe_dump(s.to_dict(), sort_keys=False, allow_unicode=True).rstrip())
     click.echo(f"# file: {s.path}\n# digest: {s.digest()}")
 
