@@ -22,7 +22,7 @@ from .errors import LexibenchError
 from .interfaces import Policy, Simulator
 from .plugins import Registry, get_registry
 from .protocol import ArmConfig, RunConfig, WorkItem, make_shards
-from .runner import run_episode
+from .runner import run_episode, run_episode_batch
 
 
 def build_policy(registry: Registry, arm: ArmConfig) -> Policy:
@@ -60,6 +60,37 @@ class EpisodeWorker:
         """Run one work item and return its record."""
         return run_episode(self.sim, self.policies[item.arm], self.tasks[item.key.task], item.key,
                            self.config.env_seed(item.key), item.arm)
+
+    def _capacity(self, item: WorkItem) -> int:
+        policy = self.policies[item.arm]
+        return self.sim.batch_capacity(self.tasks[item.key.task]) if policy.supports_batch else 1
+
+    def run_many(self, items: Sequence[WorkItem]) -> Iterator[dict[str, Any]]:
+        """Run items, side by side in batched scenes where the simulator and the policy can.
+
+        Batching needs consecutive items of one arm and task, so a shard is grouped by
+        (arm, task) first; records are the same as when run one by one.
+        """
+        if not any(self._capacity(it) > 1 for it in items):
+            for item in items:
+                yield self.run(item)
+            return
+        ordered = sorted(items, key=lambda it: (it.arm, it.key.task))
+        i = 0
+        while i < len(ordered):
+            first = ordered[i]
+            cap = self._capacity(first)
+            j = i + 1
+            while j < len(ordered) and j - i < cap and (ordered[j].arm, ordered[j].key.task) == (first.arm, first.key.task):
+                j += 1
+            group = ordered[i:j]
+            if len(group) == 1:
+                yield self.run(first)
+            else:
+                yield from run_episode_batch(self.sim, self.policies[first.arm], self.tasks[first.key.task],
+                                             [it.key for it in group], [self.config.env_seed(it.key) for it in group],
+                                             first.arm)
+            i = j
 
     def close(self) -> None:
         """Release the policies and the simulator; errors here cannot lose records any more."""
@@ -115,8 +146,7 @@ class SerialExecutor(Executor):
 
     def run(self, items: Sequence[WorkItem]) -> Iterator[dict[str, Any]]:
         for shard in make_shards(items, 1):
-            for item in shard:
-                yield self.worker.run(item)
+            yield from self.worker.run_many(shard)
 
     def shutdown(self) -> None:
         if self.worker is not None:
@@ -141,8 +171,7 @@ def _worker_main(wid: int, config: RunConfig, conn) -> None:
             shard = conn.recv()
             if shard is None:
                 break
-            for item in shard:
-                record = worker.run(item)
+            for record in worker.run_many(shard):
                 record["worker"] = wid
                 conn.send(("done", record))
     finally:
@@ -252,8 +281,12 @@ class ProcessPoolExecutor(Executor):
                 if kind == "idle":
                     dispatch(wid)
                 elif kind == "done":
-                    if holding.get(wid):
-                        holding[wid].pop(0)
+                    held = holding.get(wid, [])
+                    ident = (payload["arm"], payload["key"])
+                    for k, it in enumerate(held):  # batched shards finish out of shard order
+                        if (it.arm, str(it.key)) == ident:
+                            del held[k]
+                            break
                     remaining -= 1
                     yield payload
             # a worker left idle for lack of work picks up shards requeued after a crash

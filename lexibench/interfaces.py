@@ -177,6 +177,20 @@ class Simulator(ABC):
     def close(self) -> None:
         """Release every resource (environments, renderers)."""
 
+    # ---- optional: batched scenes (e.g. N environments in one GPU-simulated scene)
+
+    def batch_capacity(self, task: TaskSpec) -> int:
+        """How many episodes of ``task`` this simulator runs side by side (1: no batching)."""
+        return 1
+
+    def reset_batch(self, task: TaskSpec, env_seeds: Sequence[int], instructions: Sequence[str]) -> list[Observation]:
+        """Reset ``len(env_seeds)`` scenes of ``task`` at once; scene i must equal ``reset(task, env_seeds[i])``."""
+        raise NotImplementedError
+
+    def step_batch(self, actions: Sequence[KeyframeAction | None]) -> list[StepResult | None]:
+        """Execute one keyframe in every scene; ``None`` marks a finished episode (its scene holds)."""
+        raise NotImplementedError
+
 
 class Policy(ABC):
     """A keyframe policy: one call per keyframe, one action per call."""
@@ -197,6 +211,19 @@ class Policy(ABC):
 
     def close(self) -> None:
         """Release resources."""
+
+    # ---- optional: batched prediction across side-by-side episodes
+
+    #: Whether :meth:`reset_batch` / :meth:`act_batch` are implemented.
+    supports_batch: ClassVar[bool] = False
+
+    def reset_batch(self, contexts: Sequence[EpisodeContext]) -> None:
+        """Start ``len(contexts)`` episodes that run side by side."""
+        raise NotImplementedError
+
+    def act_batch(self, observations: Sequence[Observation | None]) -> list[KeyframeAction | None]:
+        """One action per running episode (``None`` in, ``None`` out for finished ones)."""
+        raise NotImplementedError
 
 
 @dataclass(frozen=True)

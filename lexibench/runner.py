@@ -8,15 +8,19 @@ wrong ends as a failure record with a reason, never as an exception out of here:
   protocol ends the episode there, as RLBench's invalid-action error does);
 - ``policy_error`` / ``simulator_error``: the policy or the simulator raised; the record
   keeps the traceback.
+
+:func:`run_episode_batch` runs several episodes of one task side by side on a simulator
+with batched scenes; each episode's record is the one :func:`run_episode` would write.
 """
 
 from __future__ import annotations
 
 import time
 import traceback
-from typing import Any
+from typing import Any, Sequence
 
-from .interfaces import EpisodeContext, ExecutionStatus, Policy, Simulator, TaskSpec
+from .interfaces import (EpisodeContext, ExecutionStatus, KeyframeAction, Observation, Policy, Simulator,
+                         StepResult, TaskSpec)
 from .protocol import EpisodeKey, variation_index
 
 REASONS = ("success", "timeout", "execution_failed", "policy_error", "simulator_error", "worker_crashed")
@@ -37,65 +41,130 @@ def _jsonable(value: Any) -> Any:
     return str(value)
 
 
+class _Episode:
+    """The bookkeeping of one episode: its record, its steps and its timings."""
+
+    def __init__(self, task: TaskSpec, key: EpisodeKey, env_seed: int, arm: str):
+        self.start = time.perf_counter()
+        self.task, self.key, self.env_seed = task, key, env_seed
+        self.variation = variation_index(env_seed, 1 + len(task.variations))
+        self.instruction = task.instruction_for(self.variation)
+        self.record: dict[str, Any] = {
+            "arm": arm, "key": str(key), "task": key.task, "seed": key.seed, "episode": key.episode,
+            "split": task.split, "env_seed": env_seed, "variation": self.variation,
+            "success": False, "reason": None, "keyframes": 0, "sim_steps": 0,
+        }
+        self.steps: list[dict[str, Any]] = []
+        self.t_policy = self.t_sim = 0.0
+        self.done = False
+        self.obs: Observation | None = None
+
+    def begin(self, obs: Observation, policy: Policy, sim: Simulator) -> EpisodeContext:
+        """After reset: a simulator may fill the instruction's placeholders from the scene."""
+        self.obs = obs
+        self.instruction = obs.instruction or self.instruction
+        self.record["instruction"] = self.instruction
+        return EpisodeContext(task=self.task, instruction=self.instruction, env_seed=self.env_seed,
+                              episode_key=str(self.key), max_keyframes=self.task.max_keyframes,
+                              simulator=sim if policy.privileged else None)
+
+    def step(self, action: KeyframeAction, result: StepResult) -> None:
+        """Record one executed keyframe; ends the episode on success or an unreachable pose."""
+        self.record["keyframes"] += 1
+        self.record["sim_steps"] += int(result.sim_steps)
+        step = {"status": ExecutionStatus(result.status).value}
+        if action.info:
+            step["info"] = _jsonable(action.info)
+        if result.info:
+            step["sim"] = _jsonable(result.info)
+        self.steps.append(step)
+        if result.success:
+            self.record["success"], self.record["reason"] = True, "success"
+            self.done = True
+        elif result.status == ExecutionStatus.UNREACHABLE:
+            self.record["reason"], self.done = "execution_failed", True
+        elif self.record["keyframes"] >= self.task.max_keyframes:
+            self.record["reason"], self.done = "timeout", True
+        self.obs = result.observation
+
+    def fail(self, stage: str, exc: BaseException) -> None:
+        """The policy or the simulator raised: a failure with its traceback."""
+        self.record["success"] = False
+        self.record["reason"] = f"{stage}_error"
+        self.record["error"] = f"{type(exc).__name__}: {exc}"
+        self.record["traceback"] = "".join(traceback.format_exception(type(exc), exc, exc.__traceback__))
+        self.done = True
+
+    def finish(self) -> dict[str, Any]:
+        """The finished record, with timings."""
+        self.record["steps"] = self.steps
+        self.record["wall_time_s"] = round(time.perf_counter() - self.start, 6)
+        self.record["policy_time_s"] = round(self.t_policy, 6)
+        self.record["sim_time_s"] = round(self.t_sim, 6)
+        return self.record
+
+
 def run_episode(sim: Simulator, policy: Policy, task: TaskSpec, key: EpisodeKey, env_seed: int,
                 arm: str) -> dict[str, Any]:
     """Run one episode and return its record (see :mod:`lexibench.store` for the fields)."""
-    start = time.perf_counter()
-    variation = variation_index(env_seed, 1 + len(task.variations))
-    instruction = task.instruction_for(variation)
-    record: dict[str, Any] = {
-        "arm": arm, "key": str(key), "task": key.task, "seed": key.seed, "episode": key.episode,
-        "split": task.split, "env_seed": env_seed, "variation": variation,
-        "success": False, "reason": None, "keyframes": 0, "sim_steps": 0,
-    }
-    steps: list[dict[str, Any]] = []
-    t_policy = t_sim = 0.0
+    ep = _Episode(task, key, env_seed, arm)
     stage = "simulator"
     try:
         t0 = time.perf_counter()
-        obs = sim.reset(task, env_seed, instruction)
-        # a simulator may fill the instruction's placeholders from the scene's variation
-        instruction = obs.instruction or instruction
-        record["instruction"] = instruction
+        obs = sim.reset(task, env_seed, ep.instruction)
         stage = "policy"
-        policy.reset(EpisodeContext(
-            task=task, instruction=instruction, env_seed=env_seed, episode_key=str(key),
-            max_keyframes=task.max_keyframes, simulator=sim if policy.privileged else None,
-        ))
-        t_sim += time.perf_counter() - t0
-        for _ in range(task.max_keyframes):
+        policy.reset(ep.begin(obs, policy, sim))
+        ep.t_sim += time.perf_counter() - t0
+        while not ep.done:
             stage = "policy"
             t0 = time.perf_counter()
-            action = policy.act(obs)
+            action = policy.act(ep.obs)
             t1 = time.perf_counter()
             stage = "simulator"
             result = sim.step(action)
-            t2 = time.perf_counter()
-            t_policy += t1 - t0
-            t_sim += t2 - t1
-            record["keyframes"] += 1
-            record["sim_steps"] += int(result.sim_steps)
-            step = {"status": ExecutionStatus(result.status).value}
-            if action.info:
-                step["info"] = _jsonable(action.info)
-            if result.info:
-                step["sim"] = _jsonable(result.info)
-            steps.append(step)
-            if result.success:
-                record["success"], record["reason"] = True, "success"
-                break
-            if result.status == ExecutionStatus.UNREACHABLE:
-                record["reason"] = "execution_failed"
-                break
-            obs = result.observation
-        else:
-            record["reason"] = "timeout"
+            ep.t_policy += t1 - t0
+            ep.t_sim += time.perf_counter() - t1
+            ep.step(action, result)
     except Exception as exc:  # one bad episode must never stop the run
-        record["reason"] = f"{stage}_error"
-        record["error"] = f"{type(exc).__name__}: {exc}"
-        record["traceback"] = traceback.format_exc()
-    record["steps"] = steps
-    record["wall_time_s"] = round(time.perf_counter() - start, 6)
-    record["policy_time_s"] = round(t_policy, 6)
-    record["sim_time_s"] = round(t_sim, 6)
-    return record
+        ep.fail(stage, exc)
+    return ep.finish()
+
+
+def run_episode_batch(sim: Simulator, policy: Policy, task: TaskSpec, keys: Sequence[EpisodeKey],
+                      env_seeds: Sequence[int], arm: str) -> list[dict[str, Any]]:
+    """Run ``len(keys)`` episodes of ``task`` side by side on batched scenes.
+
+    The policy predicts for every running episode in one call. Finished episodes hold
+    (``None`` actions) until the last one ends. An exception in a batched call fails every
+    episode still running in the batch, with the traceback.
+    """
+    eps = [_Episode(task, k, s, arm) for k, s in zip(keys, env_seeds)]
+    stage = "simulator"
+    try:
+        t0 = time.perf_counter()
+        obs = sim.reset_batch(task, list(env_seeds), [e.instruction for e in eps])
+        stage = "policy"
+        policy.reset_batch([e.begin(o, policy, sim) for e, o in zip(eps, obs)])
+        dt = (time.perf_counter() - t0) / len(eps)
+        for e in eps:
+            e.t_sim += dt
+        while not all(e.done for e in eps):
+            running = [e for e in eps if not e.done]
+            stage = "policy"
+            t0 = time.perf_counter()
+            actions = policy.act_batch([None if e.done else e.obs for e in eps])
+            t1 = time.perf_counter()
+            stage = "simulator"
+            results = sim.step_batch([None if e.done else a for e, a in zip(eps, actions)])
+            t2 = time.perf_counter()
+            for e, a, r in zip(eps, actions, results):
+                if e.done:
+                    continue
+                e.t_policy += (t1 - t0) / len(running)
+                e.t_sim += (t2 - t1) / len(running)
+                e.step(a, r)
+    except Exception as exc:
+        for e in eps:
+            if not e.done:
+                e.fail(stage, exc)
+    return [e.finish() for e in eps]

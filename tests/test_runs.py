@@ -171,3 +171,16 @@ def test_two_arms_compared_on_one_plan(td_env, tmp_path):
     assert all(by[("precise", k)] == by[("sloppy", k)] for (_, k) in by)
     r = lexibench("table", str(out), "--baseline", "precise", env=td_env)
     assert r.returncode == 0 and "gain vs precise" in r.stdout and "p=" in r.stdout
+
+
+def test_batched_scenes_give_the_same_records_as_one_by_one(td_env, tmp_path):
+    write_suite(tmp_path / "suites", episodes=5)
+    outs = []
+    for batch in ("1", "4"):
+        out = tmp_path / f"b{batch}"
+        r = lexibench("run", "--suite", "tiny", "--backbone", "oracle", "--backbone-option", "noise=0.015",
+                      "--sim-option", f"batch={batch}", "--out", str(out), "--quiet", env=td_env)
+        assert r.returncode == 0, r.stderr
+        outs.append(_strip(_records(out)))
+    # the simulator option differs (so the configs differ); the episodes must not
+    assert outs[0] == outs[1] and len(outs[0]) == 30
