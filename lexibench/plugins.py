@@ -65,7 +65,20 @@ class Registry:
         self._by_kind: dict[str, dict[str, Registration]] = {k: {} for k in KINDS}
         for kind, (hook_name, _contract) in KINDS.items():
             for impl in getattr(pm.hook, hook_name).get_hookimpls():
-                impl.function(register=self._registrar(kind, impl.plugin_name))
+                if impl.plugin_name in self.failed:
+                    continue
+                try:
+                    impl.function(register=self._registrar(kind, impl.plugin_name))
+                except LexibenchError:
+                    raise
+                except Exception as exc:  # a broken plugin is skipped, as one that fails to import
+                    msg = f"{type(exc).__name__}: {exc}".splitlines()[0]
+                    self.failed[impl.plugin_name] = f"{hook_name} failed: {msg}"
+                    for regs in self._by_kind.values():
+                        for name in [n for n, r in regs.items() if r.plugin == impl.plugin_name]:
+                            del regs[name]
+                    print(f"lexibench: warning: plugin {impl.plugin_name!r} failed in {hook_name} and is "
+                          f"skipped: {msg}", file=sys.stderr)
 
     def _registrar(self, kind: str, plugin_name: str) -> Callable[..., None]:
         def register(name: str, factory: Callable[..., Any], description: str = "") -> None:

@@ -71,3 +71,19 @@ def test_every_hook_is_documented_and_exercised():
                      "register_wrappers"]
     for n in hooks:
         assert getattr(hs, n).__doc__, n
+
+
+def test_a_plugin_whose_hook_raises_is_skipped_with_a_warning(monkeypatch, capsys):
+    monkeypatch.setenv("LEXIBENCH_PLUGINS", "")
+
+    def broken(register):
+        register("fine", object)
+        raise ImportError("no module named 'missing'")
+
+    good = _plugin(register_simulators=lambda register: register("sim", object))
+    pm, dists, failed = load_plugin_manager(extra_plugins=[("broken", _plugin(register_backbones=broken)),
+                                                           ("good", good)])
+    reg = Registry(pm, dists, failed)
+    assert reg.names("backbone") == [] and reg.names("simulator") == ["sim"]
+    assert "broken" in reg.failed and "ImportError" in reg.failed["broken"]
+    assert "plugin 'broken' failed in register_backbones" in capsys.readouterr().err
