@@ -12,3 +12,6 @@ from lexibench.hookspecs import hookimpl
 def register_commands(cli):
     """Attach the lexicon's click commands (train, analyze, ...) to the ``lexibench`` group."""
     # --- each lexicon module attaches its commands here (one line each, lazy imports) ---
+    from .commands_vqaa import attach as attach_vqaa  # VQAA: `train codebook`, `analyze codebook`
+
+    attach_vqaa(cli)

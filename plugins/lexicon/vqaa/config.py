@@ -1,0 +1,162 @@
+"""The VQAA configuration: one dataclass the model reads (and nothing else), stored in checkpoints.
+
+Defaults follow the paper where it gives them (K_g = 36, K_d = 192, N_d = 9, d_c = 512, the
+64-d gripper-state embedding, 10 Euler steps); hidden sizes are CPU-sized and configurable.
+Loss weights, schedules and optimizer settings the paper does not state are our choices
+(documented in ``docs/vqaa.md``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from lexibench.errors import LexibenchError
+
+#: Codebook-size multipliers of the paper's ablation (global/detail entries).
+SIZE_MULTIPLIERS = {"x0.25": (9, 48), "x0.5": (18, 96), "x1": (36, 192), "x2": (72, 384)}
+
+
+@dataclass
+class VQAAConfig:
+    """Everything that defines a VQAA model and its training recipe."""
+
+    # --- codebooks (paper defaults) ---
+    global_codebook_size: int = 36  # K_g
+    detail_codebook_size: int = 192  # K_d
+    num_detail_codes: int = 9  # N_d
+    code_dim: int = 512  # d_c
+    use_global_codebook: bool = True
+    use_detail_codebook: bool = True
+    nsvq_eps: float = 1e-12  # epsilon in the NSVQ noise scale
+    # dead-code replacement (NSVQ reference: every ~1000 batches, threshold 0.01 uses per batch,
+    # stopping well before the end); the period is CPU-sized
+    replace_every: int = 200
+    replace_threshold: float = 0.01
+    replace_stop_fraction: float = 0.75  # no replacement after this fraction of the steps
+    replace_noise: float = 1e-3
+
+    # --- trajectory encoder (CPU-sized) ---
+    hidden_dim: int = 128  # d
+    group_dim: int = 64  # width of each grouped projection before the channel encoder
+    gripper_embed_dim: int = 64  # learned embedding of the binary gripper state (paper: 64)
+    num_heads: int = 4
+    encoder_layers: int = 2
+    ffn_mult: int = 4
+    dropout: float = 0.0
+    rope_base: float = 10000.0
+
+    # --- flow-matching decoder and gripper head ---
+    decoder_layers: int = 2
+    gripper_layers: int = 1
+    euler_steps: int = 10
+
+    # --- V3A ---
+    use_v3a: bool = True
+    visual_backbone: str = "efficientnet-lite0"  # or "dinov2"
+    dinov2_path: str | None = None  # local directory of a DINOv2 checkpoint (transformers)
+    dinov2_config: dict[str, Any] | None = None  # a Dinov2Config as a dict: random init (tests)
+    image_size: int = 128
+    lora_rank: int = 8
+    lora_alpha: int = 16
+    lora_dropout: float = 0.0
+    lora_blocks_from: int = 8  # EfficientNet-Lite0: adapt blocks 8..15 and the head (0 = all)
+    visual_dim: int = 128  # attention width of the visual-change encoder
+    future_hidden: int = 512  # hidden width of MLP_future
+    freeze_visual_fraction: float = 0.5  # the visual encoder (LoRA) is frozen after this fraction
+
+    # --- loss weights (L_AA, L_VQAA) ---
+    lambda_rot: float = 1.0
+    lambda_grip: float = 0.5
+    lambda_sep: float = 0.1
+    lambda_ag: float = 0.5  # set to 0 once the visual encoder is frozen
+    lambda_future: float = 0.5  # final value of the ramp
+    future_ramp_fraction: float = 0.3  # lambda_future ramps linearly 0 -> lambda_future over this
+
+    # --- optimization ---
+    steps: int = 2000
+    batch_size: int = 32
+    lr: float = 3e-4
+    weight_decay: float = 0.01
+    warmup_steps: int = 100
+    grad_clip: float = 1.0
+    seed: int = 0
+    log_every: int = 10
+    save_every: int = 250
+
+    # bookkeeping: the ablation variant this config came from
+    variant: str = "default"
+
+    def __post_init__(self) -> None:
+        if not (self.use_global_codebook or self.use_detail_codebook):
+            raise LexibenchError("VQAA needs at least one codebook (global or detail)")
+        if self.visual_backbone not in ("efficientnet-lite0", "dinov2"):
+            raise LexibenchError(f"unknown visual_backbone {self.visual_backbone!r} "
+                                 "(choose efficientnet-lite0 or dinov2)")
+        if self.hidden_dim % self.num_heads or (self.hidden_dim // self.num_heads) % 2:
+            raise LexibenchError("hidden_dim must split into num_heads heads of even width (RoPE)")
+        if self.visual_dim % self.num_heads:
+            raise LexibenchError("visual_dim must be divisible by num_heads")
+
+    # ------------------------------------------------------------------ (de)serialization
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> "VQAAConfig":
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise LexibenchError(f"unknown VQAA config keys: {', '.join(unknown)}")
+        return cls(**data)
+
+    @classmethod
+    def from_file(cls, path: str | Path) -> "VQAAConfig":
+        """Read a YAML or JSON file of config fields (a ``variant`` key applies that variant first)."""
+        path = Path(path)
+        try:
+            text = path.read_text()
+        except OSError as exc:
+            raise LexibenchError(f"cannot read the config file {path}: {exc.strerror}") from None
+        try:
+            if path.suffix == ".json":
+                data = json.loads(text)
+            else:
+                import yaml
+
+                data = yaml.safe_load(text)
+        except Exception as exc:  # yaml/json parse errors: one line
+            raise LexibenchError(f"cannot parse the config file {path}: {exc}") from None
+        if data is None:
+            data = {}
+        if not isinstance(data, dict):
+            raise LexibenchError(f"the config file {path} must hold a mapping of config fields")
+        variant = data.pop("variant", "default")
+        return make_variant(variant, **data)
+
+
+#: The ablation variants (paper Table "ablation" and the codebook-size figure).
+VARIANTS = ("default", "no-global", "no-detail", "no-v3a", *(f"size-{m}" for m in SIZE_MULTIPLIERS))
+
+
+def make_variant(name: str = "default", **overrides: Any) -> VQAAConfig:
+    """The config of an ablation variant, with field overrides on top."""
+    base: dict[str, Any] = {}
+    if name == "default":
+        pass
+    elif name == "no-global":
+        base["use_global_codebook"] = False
+    elif name == "no-detail":
+        base["use_detail_codebook"] = False
+    elif name == "no-v3a":
+        base["use_v3a"] = False
+    elif name.startswith("size-") and name[5:] in SIZE_MULTIPLIERS:
+        base["global_codebook_size"], base["detail_codebook_size"] = SIZE_MULTIPLIERS[name[5:]]
+    else:
+        raise LexibenchError(f"unknown VQAA variant {name!r} (choose from {', '.join(VARIANTS)})")
+    base.update(overrides)
+    base["variant"] = name
+    return VQAAConfig.from_dict(base)

@@ -1,0 +1,116 @@
+"""Noise Substitution in Vector Quantization (NSVQ; Vali & Baeckstroem, 2022).
+
+Training replaces the quantized vector by the input plus noise scaled to the quantization
+error, ``z~ = u + ||u - e_k*|| / (||xi|| + eps) * xi`` with ``xi ~ N(0, I)``: the decoder sees a
+perturbation as large as the one quantization will cause, and reconstruction gradients reach
+both the encoder (through ``u``) and the selected codeword (through ``||u - e_k*||``) without a
+straight-through estimator, a codebook loss or a commitment loss. Inference uses the hard
+nearest codeword. Unused codewords are replaced on a schedule by used ones plus tiny noise
+(``replace_dead_codes``), as in the reference implementation.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import torch
+from torch import nn
+
+
+@dataclass
+class NSVQOutput:
+    """What one quantization returns: the vector the decoder sees and the hard assignment."""
+
+    z: torch.Tensor  # (..., D): z~ in training, the hard codeword e_k* at inference
+    indices: torch.Tensor  # (...,) long: k*
+    codeword: torch.Tensor  # (..., D): e_k* (differentiable w.r.t. the codebook)
+    perplexity: torch.Tensor  # scalar: exp(entropy of the batch-averaged one-hot assignments)
+
+
+def perplexity_from_counts(counts: torch.Tensor) -> torch.Tensor:
+    """exp(entropy) of the assignment distribution given per-code counts (0 counts contribute 0)."""
+    p = counts.float() / counts.sum().clamp_min(1)
+    entropy = -(p * torch.log(p.clamp_min(1e-12))).sum()
+    return torch.exp(entropy)
+
+
+class NSVQ(nn.Module):
+    """A codebook of ``num_codes`` vectors of size ``dim`` quantized with NSVQ.
+
+    Buffers ``usage`` (assignments per code since the last replacement) and ``batches``
+    (training batches since then) drive dead-code replacement and are saved with the weights.
+    """
+
+    def __init__(self, num_codes: int, dim: int, eps: float = 1e-12, data_init: bool = True):
+        super().__init__()
+        self.num_codes = num_codes
+        self.dim = dim
+        self.eps = eps
+        # A small random init; with data_init the first training batch overwrites it with
+        # (noisy) encoder outputs so that every codeword starts inside the data's range
+        # (a random init far from the data leaves most codes unused until replaced).
+        self.codebook = nn.Parameter(torch.randn(num_codes, dim) / math.sqrt(dim))
+        self.register_buffer("usage", torch.zeros(num_codes))
+        self.register_buffer("batches", torch.zeros((), dtype=torch.long))
+        self.register_buffer("initialized", torch.tensor(not data_init))
+
+    @torch.no_grad()
+    def _data_init(self, flat: torch.Tensor) -> None:
+        pick = torch.randint(0, flat.shape[0], (self.num_codes,), device=flat.device)
+        spread = flat.std(dim=0, keepdim=True).clamp_min(1e-3)
+        self.codebook.data.copy_(flat[pick] + 0.1 * spread * torch.randn_like(self.codebook))
+        self.initialized.fill_(True)
+
+    def nearest(self, u: torch.Tensor) -> torch.Tensor:
+        """k* = argmin_k ||u - e_k||^2 for every vector in ``u`` (..., D) -> (...,)."""
+        flat = u.reshape(-1, self.dim)
+        with torch.no_grad():
+            e = self.codebook
+            d2 = flat.pow(2).sum(1, keepdim=True) - 2 * flat @ e.t() + e.pow(2).sum(1)[None]
+            return d2.argmin(dim=1).reshape(u.shape[:-1])
+
+    def forward(self, u: torch.Tensor, noise: torch.Tensor | None = None) -> NSVQOutput:
+        """Quantize ``u`` (..., D). In training mode returns z~ and counts usage; else the hard codeword.
+
+        ``noise`` (same shape as ``u``) fixes xi, for tests.
+        """
+        if self.training and not bool(self.initialized):
+            self._data_init(u.detach().reshape(-1, self.dim))
+        idx = self.nearest(u)
+        codeword = self.codebook[idx]
+        counts = torch.bincount(idx.reshape(-1), minlength=self.num_codes)
+        if self.training:
+            xi = torch.randn_like(u) if noise is None else noise
+            err = (u - codeword).norm(dim=-1, keepdim=True)
+            z = u + err / (xi.norm(dim=-1, keepdim=True) + self.eps) * xi
+            with torch.no_grad():
+                self.usage += counts.to(self.usage.dtype)
+                self.batches += 1
+        else:
+            z = codeword
+        return NSVQOutput(z=z, indices=idx, codeword=codeword, perplexity=perplexity_from_counts(counts))
+
+    @torch.no_grad()
+    def replace_dead_codes(self, threshold: float = 0.01, noise: float = 1e-3) -> int:
+        """Replace codes used fewer than ``threshold`` times per batch since the last call.
+
+        Each dead code becomes a randomly chosen used code plus tiny Gaussian noise (NSVQ's
+        reference rule), so it lands where the data is and can win assignments again. Resets the
+        counters and returns how many codes were replaced.
+        """
+        batches = int(self.batches)
+        if batches == 0:
+            return 0
+        dead = (self.usage / batches) < threshold
+        used = torch.nonzero(~dead).flatten()
+        n_dead = int(dead.sum())
+        if n_dead and len(used):
+            pick = used[torch.randint(0, len(used), (n_dead,), device=used.device)]
+            self.codebook.data[dead] = self.codebook.data[pick] + noise * torch.randn(
+                n_dead, self.dim, device=self.codebook.device)
+        else:
+            n_dead = 0
+        self.usage.zero_()
+        self.batches.zero_()
+        return n_dead

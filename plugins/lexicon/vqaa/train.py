@@ -1,0 +1,253 @@
+"""Training VQAA (``lexibench train codebook``): the loop, its schedules, checkpoints and loss curves.
+
+Schedules (fractions of the total steps, from the config):
+
+- ``lambda_future`` ramps linearly from 0 to its final value over ``future_ramp_fraction``;
+- the visual encoder's LoRA trains until ``freeze_visual_fraction``, after which it is frozen
+  and ``lambda_AG`` is 0 (the paper's rule), so the action-grounding branch is skipped;
+- dead codes are replaced every ``replace_every`` steps until ``replace_stop_fraction``, so the
+  last part of training settles the final codebooks without reassignment.
+
+Batches are drawn from a per-epoch permutation seeded by (seed, epoch), so a resumed run
+continues the exact batch order.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from pathlib import Path
+from typing import Any, Iterator
+
+import torch
+
+from lexibench.errors import LexibenchError
+
+from .checkpoint import load_checkpoint, load_training_state, read_meta, save_checkpoint
+from .config import VQAAConfig
+from .model import VQAA
+from .synthetic import collate_segments
+
+LOSS_KEYS = ("L_VQAA", "L_AA", "L_pos", "L_rot", "L_grip", "L_sep", "L_AG", "L_future")
+STAT_KEYS = ("perplexity_global", "perplexity_detail")
+
+
+def lambda_future_at(cfg: VQAAConfig, step: int) -> float:
+    ramp = cfg.future_ramp_fraction * cfg.steps
+    return cfg.lambda_future if ramp <= 0 else cfg.lambda_future * min(1.0, step / ramp)
+
+
+def visual_trainable_at(cfg: VQAAConfig, step: int) -> bool:
+    return step < cfg.freeze_visual_fraction * cfg.steps
+
+
+def lambda_ag_at(cfg: VQAAConfig, step: int) -> float:
+    return cfg.lambda_ag if visual_trainable_at(cfg, step) else 0.0
+
+
+def replace_due(cfg: VQAAConfig, step: int) -> bool:
+    """Dead-code replacement after ``step`` (0-based) completes: on the period, before the stop."""
+    done = step + 1
+    return cfg.replace_every > 0 and done % cfg.replace_every == 0 and done <= cfg.replace_stop_fraction * cfg.steps
+
+
+def lr_factor(cfg: VQAAConfig, step: int) -> float:
+    """Linear warm-up, then cosine decay to 10% of the peak learning rate."""
+    if step < cfg.warmup_steps:
+        return (step + 1) / cfg.warmup_steps
+    t = (step - cfg.warmup_steps) / max(1, cfg.steps - cfg.warmup_steps)
+    return 0.1 + 0.9 * 0.5 * (1 + math.cos(math.pi * min(1.0, t)))
+
+
+def batches(dataset, batch_size: int, seed: int, start_step: int = 0) -> Iterator[dict[str, Any]]:
+    """Endless batches from per-epoch permutations; ``start_step`` skips batches already trained on."""
+    n = len(dataset)
+    if n == 0:
+        raise LexibenchError("the training dataset holds no segments")
+    bs = min(batch_size, n)
+    per_epoch = n // bs
+    epoch, skip = divmod(start_step, per_epoch)
+    while True:
+        g = torch.Generator().manual_seed(seed * 1_000_003 + epoch)
+        perm = torch.randperm(n, generator=g)
+        for b in range(skip, per_epoch):
+            yield collate_segments([dataset[int(i)] for i in perm[b * bs:(b + 1) * bs]])
+        skip, epoch = 0, epoch + 1
+
+
+def build_optimizer(model: VQAA, cfg: VQAAConfig):
+    """AdamW over every parameter that can train (LoRA included, frozen base excluded).
+
+    The parameter set never changes: freezing the visual encoder later only stops its gradients,
+    so the optimizer state saved before and after the freeze has the same layout.
+    """
+    params = [p for p in model.parameters() if p.requires_grad]
+    decay = [p for p in params if p.dim() >= 2]
+    no_decay = [p for p in params if p.dim() < 2]
+    opt = torch.optim.AdamW([{"params": decay, "weight_decay": cfg.weight_decay},
+                             {"params": no_decay, "weight_decay": 0.0}], lr=cfg.lr)
+    sched = torch.optim.lr_scheduler.LambdaLR(opt, lambda s: lr_factor(cfg, s))
+    return opt, sched
+
+
+def codebook_usage(model: VQAA) -> dict[str, Any]:
+    """Codes used since the last replacement (counters of the NSVQ buffers)."""
+    out = {}
+    for name, vq in (("global", model.global_vq), ("detail", model.detail_vq)):
+        if vq is not None:
+            out[name] = {"size": vq.num_codes, "in_use": int((vq.usage > 0).sum())}
+    return out
+
+
+def plot_history(history: list[dict[str, Any]], path: Path) -> None:
+    """Loss curves and codebook perplexities as one PNG (matplotlib, Agg backend)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    if not history:
+        return
+    steps = [h["step"] for h in history]
+    keys = [k for k in LOSS_KEYS if any(h.get(k) for h in history)]
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
+    for k in keys:
+        axes[0].plot(steps, [h.get(k, float("nan")) for h in history], label=k)
+    axes[0].set_yscale("log")
+    axes[0].set_xlabel("step")
+    axes[0].set_title("VQAA losses")
+    axes[0].legend(fontsize=8)
+    for k in STAT_KEYS:
+        if any(k in h for h in history):
+            axes[1].plot(steps, [h.get(k, float("nan")) for h in history], label=k.replace("perplexity_", ""))
+    axes[1].set_xlabel("step")
+    axes[1].set_title("codebook perplexity (batch)")
+    axes[1].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _progress(enabled: bool):
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+    return Progress(TextColumn("train codebook"), BarColumn(), MofNCompleteColumn(),
+                    TextColumn("{task.fields[info]}"), TimeElapsedColumn(), TimeRemainingColumn(),
+                    console=Console(stderr=True), disable=not enabled)
+
+
+def train_codebook(config: VQAAConfig | None, dataset, out_dir: str | Path, steps: int | None = None,
+                   resume: bool = False, show_progress: bool = True, dataset_ref: Any = None,
+                   normalization: Any = None, until: int | None = None) -> dict[str, Any]:
+    """Train (or resume) a VQAA model on ``dataset``; writes the checkpoint, curves and a summary to ``out_dir``.
+
+    ``steps`` is the planned total (schedules are fractions of it); ``until`` stops this run at
+    that step with a checkpoint, to be continued with ``resume=True``. Ctrl-C also leaves a
+    checkpoint at the last finished step. Returns the summary (steps, wall time, segments per
+    second, last losses, codebook usage).
+    """
+    out = Path(out_dir)
+    start_step, history, state = 0, [], None
+    if resume and (out / "checkpoint.json").exists():
+        meta = read_meta(out)
+        saved = VQAAConfig.from_dict(meta["config"])
+        if config is not None and {**config.to_dict(), "steps": saved.steps} != saved.to_dict():
+            raise LexibenchError(f"{out} holds a run with another config; resume it without --config, "
+                                 "or train into a new --out")
+        cfg = saved
+        if steps is not None:
+            cfg.steps = steps
+        model, _ = load_checkpoint(out)
+        model.config = cfg
+        state = load_training_state(out)
+        start_step, history = int(meta["step"]), list(meta.get("history", []))
+    else:
+        if (out / "checkpoint.json").exists():
+            raise LexibenchError(f"{out} already holds a checkpoint; add --resume to continue it, or choose another --out")
+        cfg = config or VQAAConfig()
+        if steps is not None:
+            cfg.steps = steps
+        torch.manual_seed(cfg.seed)
+        model = VQAA(cfg)
+    if cfg.use_v3a and len(dataset) and "start_image" not in dataset[0]:
+        raise LexibenchError("V3A needs start_image/end_image in the dataset items; train the no-v3a variant")
+    opt, sched = build_optimizer(model, cfg)
+    if state is not None:
+        opt.load_state_dict(state["optimizer"])
+        sched.load_state_dict(state["scheduler"])
+        torch.set_rng_state(state["torch_rng"])
+    model.train()
+    frozen = not visual_trainable_at(cfg, start_step)
+    if model.visual is not None and frozen:
+        model.visual.set_trainable(False)
+
+    def save(step: int) -> None:
+        meta = {"step": step, "normalization": normalization, "dataset": dataset_ref,
+                "history": history, "usage": codebook_usage(model)}
+        save_checkpoint(out, model, meta, {"optimizer": opt.state_dict(), "scheduler": sched.state_dict(),
+                                           "torch_rng": torch.get_rng_state()})
+
+    window: dict[str, list[float]] = {}
+    replaced = {"global": 0, "detail": 0}
+    t0, seen = time.perf_counter(), 0
+    it = batches(dataset, cfg.batch_size, cfg.seed, start_step)
+    end = cfg.steps if until is None else max(start_step, min(until, cfg.steps))
+    done = start_step
+
+    def one_step(step: int) -> None:
+        nonlocal frozen, seen
+        if model.visual is not None and not frozen and not visual_trainable_at(cfg, step):
+            model.visual.set_trainable(False)  # from here on lambda_AG = 0
+            frozen = True
+        batch = next(it)
+        losses = model(batch, lambda_ag=lambda_ag_at(cfg, step), lambda_future=lambda_future_at(cfg, step),
+                       train_visual=not frozen)
+        loss = losses["L_VQAA"]
+        if not torch.isfinite(loss):
+            raise LexibenchError(f"training diverged at step {step} (L_VQAA = {float(loss)}); "
+                                 "lower lr or check the input normalization")
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        if cfg.grad_clip:
+            torch.nn.utils.clip_grad_norm_([p for g in opt.param_groups for p in g["params"]], cfg.grad_clip)
+        opt.step()
+        sched.step()
+        seen += batch["x"].shape[0]
+        for k, v in losses.items():
+            window.setdefault(k, []).append(float(v.detach()))
+        if replace_due(cfg, step):
+            for name, vq in (("global", model.global_vq), ("detail", model.detail_vq)):
+                if vq is not None:
+                    replaced[name] += vq.replace_dead_codes(cfg.replace_threshold, cfg.replace_noise)
+
+    with _progress(show_progress) as progress:
+        task = progress.add_task("train", total=cfg.steps, completed=start_step, info="")
+        try:
+            for step in range(start_step, end):
+                one_step(step)
+                done = step + 1
+                if done % cfg.log_every == 0 or done == cfg.steps:
+                    entry = {"step": done, "lr": sched.get_last_lr()[0], "lambda_future": lambda_future_at(cfg, step),
+                             "lambda_ag": lambda_ag_at(cfg, step), "replaced_global": replaced["global"],
+                             "replaced_detail": replaced["detail"],
+                             **{k: sum(v) / len(v) for k, v in window.items()}}
+                    history.append(entry)
+                    window.clear()
+                    progress.update(task, info=f"L_VQAA {entry['L_VQAA']:.3f}  L_AA {entry['L_AA']:.3f}")
+                progress.update(task, advance=1)
+                if done % cfg.save_every == 0 and done < end:
+                    save(done)
+        except KeyboardInterrupt:
+            save(done)  # the finished steps are kept; --resume continues from here
+            raise
+    wall = time.perf_counter() - t0
+    save(done)
+    plot_history(history, out / "loss_curves.png")
+    summary = {"checkpoint": str(out), "steps": done, "planned_steps": cfg.steps, "resumed_from": start_step,
+               "wall_s": round(wall, 1), "segments_per_s": round(seen / wall, 2) if wall > 0 and seen else None,
+               "variant": cfg.variant, "last": history[-1] if history else {}, "replaced": replaced,
+               "usage": codebook_usage(model)}
+    (out / "train_summary.json").write_text(json.dumps(summary, indent=2, default=str))
+    return summary

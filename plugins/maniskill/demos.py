@@ -1,0 +1,457 @@
+"""Expert demonstrations: ``lexibench demos collect`` and the files it writes.
+
+Each task's scripted expert runs through the suite's simulator (the same
+:class:`~lexibench_plugins.maniskill.simulator.ManiSkillSimulator` keyframe executor a
+policy's keyframes go through). Only successful episodes are kept; further env seeds are
+tried until ``--per-task`` successes or the attempt cap.
+
+Files, in ManiSkill's trajectory style (one pair per task, named after the suite's task):
+
+``<task>.h5``
+    ``traj_0``, ``traj_1``, ... groups, one per kept demo, each holding
+
+    - ``state/<field>``: the dense robot state after every physics step, concatenated
+      over keyframes ((T, dim) float32; fields as in ``state.STATE_FIELDS``)
+    - ``keyframe_ends`` (K,): index of each keyframe's last frame in the dense arrays
+    - ``phase_starts`` / ``phase_ends`` (K,): the ground-truth phase boundaries (each
+      expert keyframe is one atomic-action phase spanning its frames)
+    - ``phases`` / ``objects`` / ``statuses`` (K,) strings: atomic-action label, the
+      object it acts on, the execution status
+    - ``actions/{position, quaternion, gripper_open, ignore_collisions}`` (K, ...)
+    - ``obs/<camera>/{rgb, depth}`` (K+1, ...): the observation at reset and after each
+      keyframe (what a keyframe policy sees)
+    - attributes: task, sim_task, env_seed, instruction, variation, success
+
+``<task>.json``
+    ``env_info`` (env id, kwargs) and ``episodes``: one entry per kept demo (episode_id,
+    the ``traj_<i>`` group, env seed, instruction, variation, success, elapsed steps,
+    keyframes), plus the attempt and success counts of the collection.
+
+:func:`load_demos` reads them back.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterable, Sequence
+
+import numpy as np
+
+#: Collection gives up on a task after this many attempts per requested demo.
+DEFAULT_ATTEMPTS_PER_DEMO = 3
+
+
+@dataclass
+class Demo:
+    """One demonstration as stored (and as :func:`load_demos` returns it)."""
+
+    task: str
+    sim_task: str
+    env_seed: int
+    instruction: str
+    variation: int
+    success: bool
+    state: dict[str, np.ndarray]
+    keyframe_ends: np.ndarray
+    phases: list[str]
+    objects: list[str]
+    statuses: list[str]
+    actions: dict[str, np.ndarray]
+    observations: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
+
+    @property
+    def num_steps(self) -> int:
+        """Dense frames (physics steps) in the demo."""
+        first = next(iter(self.state.values()), None)
+        return 0 if first is None else int(len(first))
+
+    @property
+    def phase_starts(self) -> np.ndarray:
+        """First frame of each phase (the frame after the previous keyframe ended)."""
+        ends = np.asarray(self.keyframe_ends, dtype=np.int64)
+        return np.concatenate([[0], ends[:-1] + 1]).astype(np.int64) if len(ends) else ends
+
+    @property
+    def phase_ends(self) -> np.ndarray:
+        """Last frame of each phase (= the keyframe end indices)."""
+        return np.asarray(self.keyframe_ends, dtype=np.int64)
+
+
+# -- seeds ---------------------------------------------------------------------------
+def demo_env_seed(suite: str, task: str, index: int) -> int:
+    """The env seed of a task's ``index``-th demo attempt.
+
+    Derived by lexibench's episode protocol under a suite name of its own
+    (``<suite>/demos``), so demonstration scenes never coincide with the scenes an
+    evaluation of the same suite uses.
+    """
+    try:
+        from lexibench.protocol import derive_env_seed
+    except ImportError:  # an older core without the protocol module
+        digest = hashlib.sha256(f"demos|{task}|{index}".encode()).digest()
+        return int.from_bytes(digest[:4], "big") & 0x7FFFFFFF
+    return derive_env_seed(f"{suite}/demos", task, 0, index)
+
+
+def _variation(env_seed: int, n: int) -> int:
+    try:
+        from lexibench.protocol import variation_index
+    except ImportError:
+        return env_seed % max(1, n)
+    return variation_index(env_seed, n)
+
+
+# -- episodes -> demos ---------------------------------------------------------------
+def demo_from_episode(ep: Any, task: Any, variation: int) -> Demo:
+    """Build a :class:`Demo` from an :class:`~.experts.runner.ExpertEpisode`."""
+    from .experts.runner import concat_trajectories
+
+    state, ends = concat_trajectories(ep.results)
+    acts = [kf.action for kf in ep.keyframes]
+    actions = {
+        "position": np.array([a.position for a in acts], dtype=np.float64).reshape(-1, 3),
+        "quaternion": np.array([a.quaternion for a in acts], dtype=np.float64).reshape(-1, 4),
+        "gripper_open": np.array([a.gripper_open for a in acts], dtype=bool),
+        "ignore_collisions": np.array([a.ignore_collisions for a in acts], dtype=bool),
+    }
+    observations: dict[str, dict[str, np.ndarray]] = {}
+    obs_list = [o for o in ep.observations if o is not None]
+    if obs_list:
+        for cam in obs_list[0].cameras:
+            observations[cam] = {}
+            for kind in ("rgb", "depth"):
+                if kind in obs_list[0].cameras[cam]:
+                    observations[cam][kind] = np.stack([np.asarray(o.cameras[cam][kind]) for o in obs_list])
+    return Demo(
+        task=task.name, sim_task=task.sim_task, env_seed=int(ep.env_seed), instruction=ep.instruction,
+        variation=int(variation), success=bool(ep.success), state=state, keyframe_ends=ends,
+        phases=[kf.phase for kf in ep.keyframes], objects=[kf.object for kf in ep.keyframes],
+        statuses=ep.statuses, actions=actions, observations=observations,
+    )
+
+
+# -- files ---------------------------------------------------------------------------
+def write_demos(h5_path: str | Path, demos: Sequence[Demo], env_info: dict[str, Any] | None = None,
+                extra: dict[str, Any] | None = None) -> Path:
+    """Write ``demos`` to ``h5_path`` and its JSON sidecar (same name, ``.json``)."""
+    import h5py
+
+    h5_path = Path(h5_path)
+    h5_path.parent.mkdir(parents=True, exist_ok=True)
+    str_dt = h5py.string_dtype("utf-8")
+    episodes = []
+    tmp = h5_path.with_suffix(".h5.partial")
+    with h5py.File(tmp, "w") as f:
+        for i, d in enumerate(demos):
+            g = f.create_group(f"traj_{i}")
+            for k, v in (("task", d.task), ("sim_task", d.sim_task), ("env_seed", int(d.env_seed)),
+                         ("instruction", d.instruction), ("variation", int(d.variation)),
+                         ("success", bool(d.success))):
+                g.attrs[k] = v
+            sg = g.create_group("state")
+            for name, arr in d.state.items():
+                sg.create_dataset(name, data=np.asarray(arr, dtype=np.float32), compression="gzip")
+            g.create_dataset("keyframe_ends", data=np.asarray(d.keyframe_ends, dtype=np.int64))
+            g.create_dataset("phase_starts", data=d.phase_starts)
+            g.create_dataset("phase_ends", data=d.phase_ends)
+            for name in ("phases", "objects", "statuses"):
+                g.create_dataset(name, data=np.array(getattr(d, name), dtype=object), dtype=str_dt)
+            ag = g.create_group("actions")
+            for name, arr in d.actions.items():
+                ag.create_dataset(name, data=np.asarray(arr))
+            og = g.create_group("obs")
+            for cam, kinds in d.observations.items():
+                cg = og.create_group(cam)
+                for kind, arr in kinds.items():
+                    cg.create_dataset(kind, data=np.asarray(arr), compression="gzip")
+            episodes.append({
+                "episode_id": i, "traj": f"traj_{i}", "task": d.task, "sim_task": d.sim_task,
+                "episode_seed": int(d.env_seed), "env_seed": int(d.env_seed), "instruction": d.instruction,
+                "variation": int(d.variation), "success": bool(d.success), "elapsed_steps": d.num_steps,
+                "num_keyframes": int(len(d.keyframe_ends)), "phases": list(d.phases),
+            })
+    os.replace(tmp, h5_path)  # a crash mid-write never leaves a truncated file under the real name
+    sidecar = {"env_info": env_info or {}, "episodes": episodes, **(extra or {})}
+    h5_path.with_suffix(".json").write_text(json.dumps(sidecar, indent=2))
+    return h5_path
+
+
+def _str_list(ds: Any) -> list[str]:
+    return [x.decode() if isinstance(x, bytes) else str(x) for x in ds[()]]
+
+
+def load_demos(path: str | Path) -> list[Demo]:
+    """Read demos from a task's ``.h5`` (or its ``.json`` sidecar), or every task file in
+    a directory (sorted by name)."""
+    import h5py
+
+    path = Path(path)
+    if path.is_dir():
+        out: list[Demo] = []
+        for p in sorted(path.glob("*.h5")):
+            out.extend(load_demos(p))
+        return out
+    if path.suffix == ".json":
+        path = path.with_suffix(".h5")
+    demos = []
+    with h5py.File(path, "r") as f:
+        names = sorted((k for k in f if k.startswith("traj_")), key=lambda k: int(k.split("_")[1]))
+        for name in names:
+            g = f[name]
+            a = g.attrs
+            demos.append(Demo(
+                task=str(a["task"]), sim_task=str(a["sim_task"]), env_seed=int(a["env_seed"]),
+                instruction=str(a["instruction"]), variation=int(a["variation"]), success=bool(a["success"]),
+                state={k: g["state"][k][()] for k in g["state"]},
+                keyframe_ends=g["keyframe_ends"][()],
+                phases=_str_list(g["phases"]), objects=_str_list(g["objects"]), statuses=_str_list(g["statuses"]),
+                actions={k: g["actions"][k][()] for k in g["actions"]},
+                observations={cam: {kind: g["obs"][cam][kind][()] for kind in g["obs"][cam]} for cam in g["obs"]},
+            ))
+    return demos
+
+
+# -- collection ----------------------------------------------------------------------
+@dataclass
+class TaskCollection:
+    """What collecting one task produced."""
+
+    task: str
+    sim_task: str
+    requested: int
+    attempts: int = 0
+    successes: int = 0
+    kept: int = 0
+    seconds: float = 0.0
+    mean_keyframes: float = 0.0
+    mean_steps: float = 0.0
+    path: str = ""
+    error: str | None = None
+    failures: list[dict[str, Any]] = field(default_factory=list)
+
+    @property
+    def success_rate(self) -> float:
+        """Expert success over the attempts made."""
+        return self.successes / self.attempts if self.attempts else 0.0
+
+
+def collect_task(sim: Any, suite_name: str, task: Any, per_task: int, out_dir: Path,
+                 max_attempts: int | None = None, observations: bool = True) -> TaskCollection:
+    """Run ``task``'s expert on fresh seeds until ``per_task`` successes (or the cap) and
+    write the kept demos."""
+    from .experts.runner import run_expert_episode
+
+    cap = max_attempts if max_attempts is not None else DEFAULT_ATTEMPTS_PER_DEMO * per_task
+    res = TaskCollection(task=task.name, sim_task=task.sim_task, requested=per_task)
+    t0 = time.perf_counter()
+    demos: list[Demo] = []
+    index = 0
+    while len(demos) < per_task and index < cap:
+        seed = demo_env_seed(suite_name, task.name, index)
+        variation = _variation(seed, 1 + len(task.variations))
+        instruction = task.instruction_for(variation)
+        ep = run_expert_episode(sim, task, seed, instruction, max_keyframes=task.max_keyframes,
+                                keep_observations=observations)
+        index += 1
+        res.attempts += 1
+        if ep.success:
+            res.successes += 1
+            demos.append(demo_from_episode(ep, task, variation))
+        else:
+            res.failures.append({"env_seed": seed, "statuses": ep.statuses, "error": ep.error,
+                                 "phases": [kf.phase for kf in ep.keyframes]})
+    res.kept = len(demos)
+    res.seconds = time.perf_counter() - t0
+    if demos:
+        res.mean_keyframes = float(np.mean([len(d.keyframe_ends) for d in demos]))
+        res.mean_steps = float(np.mean([d.num_steps for d in demos]))
+    from .tasks import get_task
+
+    ms = get_task(task.sim_task)
+    path = write_demos(out_dir / f"{task.name}.h5", demos,
+                       env_info={"env_id": ms.env_id, "env_kwargs": {"control_mode": "pd_joint_pos",
+                                                                     "robot_uids": "panda", **ms.make_kwargs}},
+                       extra={"suite": suite_name, "task": task.name, "sim_task": task.sim_task,
+                              "requested": per_task, "attempts": res.attempts, "successes": res.successes,
+                              "expert_success_rate": res.success_rate, "failures": res.failures})
+    res.path = str(path)
+    return res
+
+
+def _collect_worker(args: tuple) -> list[TaskCollection]:
+    """Worker entry point: build the suite's simulator once, collect the given tasks."""
+    suite_path, task_names, per_task, out_dir, max_attempts, observations = args
+    from lexibench.plugins import get_registry
+    from lexibench.suite import resolve_suite
+
+    suite = resolve_suite(suite_path)
+    sim = get_registry().build("simulator", suite.simulator, **suite.simulator_options)
+    out = []
+    try:
+        for name in task_names:
+            task = suite.task(name)
+            try:
+                out.append(collect_task(sim, suite.name, task, per_task, Path(out_dir), max_attempts, observations))
+            except Exception as exc:  # one broken task (e.g. unavailable) must not lose the others
+                out.append(TaskCollection(task=task.name, sim_task=task.sim_task, requested=per_task,
+                                          error=f"{type(exc).__name__}: {exc}"))
+    finally:
+        sim.close()
+    return out
+
+
+def collect(suite_name: str, per_task: int, out_dir: str | Path, workers: int = 1,
+            tasks: Iterable[str] | None = None, max_attempts: int | None = None,
+            observations: bool = True) -> list[TaskCollection]:
+    """Collect ``per_task`` successful demos of every task of a suite (or of ``tasks``)."""
+    from lexibench.suite import resolve_suite
+
+    suite = resolve_suite(suite_name)
+    suite_ref = suite.path or suite_name
+    names = [t.name for t in suite.tasks if tasks is None or t.name in set(tasks)]
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    workers = max(1, min(int(workers), len(names) or 1))
+    shards = [names[i::workers] for i in range(workers)]
+    jobs = [(suite_ref, shard, per_task, str(out_dir), max_attempts, observations) for shard in shards if shard]
+    if workers == 1:
+        results = [r for job in jobs for r in _collect_worker(job)]
+    else:
+        import multiprocessing as mp
+        from concurrent.futures import ProcessPoolExecutor
+
+        # forkserver: SAPIEN/Vulkan state must not be inherited by forked workers
+        with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("forkserver")) as pool:
+            results = [r for batch in pool.map(_collect_worker, jobs) for r in batch]
+    order = {n: i for i, n in enumerate(names)}
+    return sorted(results, key=lambda r: order.get(r.task, 0))
+
+
+def format_table(results: Sequence[TaskCollection]) -> str:
+    """The per-task expert success table ``demos collect`` prints."""
+    from tabulate import tabulate
+
+    rows = []
+    for r in results:
+        rows.append([r.task, r.sim_task, f"{r.successes}/{r.attempts}",
+                     f"{100 * r.success_rate:.0f}%" if r.attempts else "-", f"{r.kept}/{r.requested}",
+                     f"{r.mean_keyframes:.1f}", f"{r.mean_steps:.0f}", f"{r.seconds:.1f}", r.error or ""])
+    return tabulate(rows, headers=["task", "sim task", "expert success", "rate", "kept", "keyframes",
+                                   "steps", "seconds", "error"])
+
+
+# -- CLI -----------------------------------------------------------------------------
+import click  # noqa: E402  (click is a core dependency; kept below the library code)
+
+
+@click.group("demos")
+def demos() -> None:
+    """Scripted-expert demonstrations (collect them; files in ManiSkill's trajectory style)."""
+
+
+@demos.command("collect")
+@click.option("--suite", "suite_name", required=True, help="Suite name or YAML path.")
+@click.option("--per-task", type=click.IntRange(min=1), required=True, help="Successful demos to keep per task.")
+@click.option("--workers", type=click.IntRange(min=1), default=1, show_default=True,
+              help="Worker processes (tasks are split between them).")
+@click.option("--out", "out_dir", type=click.Path(file_okay=False), default=None,
+              help="Output directory [default: demos/<suite>].")
+@click.option("--task", "tasks", multiple=True, help="Collect only these tasks (repeatable).")
+@click.option("--max-attempts", type=click.IntRange(min=1), default=None,
+              help=f"Seeds to try per task before giving up [default: {DEFAULT_ATTEMPTS_PER_DEMO} x per-task].")
+@click.option("--no-observations", is_flag=True, help="Store dense state only (no camera images).")
+def collect_cmd(suite_name: str, per_task: int, workers: int, out_dir: str | None, tasks: tuple[str, ...],
+                max_attempts: int | None, no_observations: bool) -> None:
+    """Run each task's expert through the keyframe executor and keep successful demos."""
+    from lexibench.errors import LexibenchError
+    from lexibench.suite import resolve_suite
+
+    try:
+        suite = resolve_suite(suite_name)
+    except LexibenchError as exc:
+        raise click.ClickException(str(exc)) from None
+    out = Path(out_dir) if out_dir else Path("demos") / suite.name
+    results = collect(suite_name, per_task, out, workers=workers, tasks=tasks or None,
+                      max_attempts=max_attempts, observations=not no_observations)
+    click.echo(format_table(results))
+    click.echo(f"demos written to {out}")
+    short = [r.task for r in results if r.kept < r.requested]
+    if short:
+        click.echo(f"fewer demos than requested for: {', '.join(short)}", err=True)
+        sys.exit(1)
+
+
+def measure(task_names: Sequence[str], seeds: int, simulator_options: dict[str, Any] | None = None,
+            progress: Any = None) -> list[TaskCollection]:
+    """Expert success of each task over ``seeds`` env seeds (no files written).
+
+    Seeds are the ones ``demos collect`` would use for a suite called ``measure``; the
+    simulator is built with ``simulator_options`` (rendering settings do not change the
+    physics, so a single small camera keeps this cheap).
+    """
+    from lexibench.plugins import get_registry
+
+    from .experts.runner import run_expert_episode, task_spec_for
+
+    opts = {"cameras": ["front"], "image_size": 64, "point_cloud": False, **(simulator_options or {})}
+    sim = get_registry().build("simulator", "maniskill", **opts)
+    out = []
+    try:
+        for name in task_names:
+            spec = task_spec_for(name)
+            res = TaskCollection(task=name, sim_task=name, requested=seeds)
+            t0 = time.perf_counter()
+            kfs, steps = [], []
+            for i in range(seeds):
+                seed = demo_env_seed("measure", name, i)
+                ep = run_expert_episode(sim, spec, seed, spec.instruction)
+                res.attempts += 1
+                if ep.success:
+                    res.successes += 1
+                    kfs.append(len(ep.keyframes))
+                    steps.append(ep.sim_steps)
+                else:
+                    res.failures.append({"env_seed": seed, "statuses": ep.statuses, "error": ep.error})
+                if progress is not None:
+                    progress(name, i, ep.success)
+            res.kept = res.successes
+            res.seconds = time.perf_counter() - t0
+            res.mean_keyframes = float(np.mean(kfs)) if kfs else 0.0
+            res.mean_steps = float(np.mean(steps)) if steps else 0.0
+            out.append(res)
+    finally:
+        sim.close()
+    return out
+
+
+@demos.command("measure")
+@click.option("--seeds", type=click.IntRange(min=1), default=50, show_default=True, help="Env seeds per task.")
+@click.option("--task", "tasks", multiple=True, help="Measure only these tasks (default: every runnable one).")
+@click.option("--json", "json_path", type=click.Path(dir_okay=False), default=None, help="Also write the results here.")
+@click.option("--log", "log_path", type=click.Path(dir_okay=False), default=None,
+              help="Append one JSON line per episode here as it finishes (survives an interrupted run).")
+def measure_cmd(seeds: int, tasks: tuple[str, ...], json_path: str | None, log_path: str | None) -> None:
+    """Measure each task's scripted-expert success over a number of env seeds."""
+    from .tasks import TASKS, load_all
+
+    load_all()
+    names = list(tasks) or sorted(n for n, t in TASKS.items() if t.unavailable is None and t.expert is not None)
+
+    def progress(task: str, index: int, success: bool) -> None:
+        if log_path:
+            with open(log_path, "a") as f:
+                f.write(json.dumps({"task": task, "index": index, "success": bool(success)}) + "\n")
+
+    results = measure(names, seeds, progress=progress)
+    click.echo(format_table(results))
+    if json_path:
+        Path(json_path).write_text(json.dumps([
+            {"task": r.task, "seeds": r.attempts, "successes": r.successes, "success_rate": r.success_rate,
+             "mean_keyframes": r.mean_keyframes, "mean_steps": r.mean_steps, "seconds": r.seconds,
+             "failures": r.failures} for r in results], indent=2))

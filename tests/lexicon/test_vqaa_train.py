@@ -1,0 +1,234 @@
+"""VQAA training, checkpoints, the frozen API, the analyses and the commands (tiny configs, synthetic data)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+import torch
+from click.testing import CliRunner
+
+from lexibench.errors import LexibenchError
+from lexibench_plugins.lexicon.vqaa.api import FrozenLexicon
+from lexibench_plugins.lexicon.vqaa.checkpoint import load_checkpoint, save_checkpoint
+from lexibench_plugins.lexicon.vqaa.data import load_segments
+from lexibench_plugins.lexicon.vqaa.synthetic import SyntheticSegments
+from lexibench_plugins.lexicon.vqaa.train import train_codebook
+
+from .vqaa_helpers import tiny_batch, tiny_config
+
+torch.set_num_threads(1)
+
+
+def _dataset(n=48, seed=0):
+    return SyntheticSegments(n=n, num_tasks=6, min_len=10, max_len=20, images=False, seed=seed)
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory):
+    """A tiny no-V3A model trained briefly on synthetic segments."""
+    out = tmp_path_factory.mktemp("vqaa") / "ckpt"
+    cfg = tiny_config("no-v3a", steps=80, replace_every=20, replace_stop_fraction=0.5, save_every=1000)
+    summary = train_codebook(cfg, _dataset(), out, show_progress=False, dataset_ref={"kind": "synthetic"},
+                             normalization={"kind": "synthetic"})
+    return out, summary
+
+
+def test_a_short_training_lowers_the_loss(trained):
+    out, summary = trained
+    meta = json.loads((out / "checkpoint.json").read_text())
+    hist = meta["history"]
+    assert meta["step"] == 80 and len(hist) == 16
+    first, last = hist[0]["L_AA"], sum(h["L_AA"] for h in hist[-3:]) / 3
+    assert last < 0.7 * first
+    assert (out / "loss_curves.png").stat().st_size > 1000
+    assert summary["segments_per_s"] > 0
+    assert meta["normalization"] == {"kind": "synthetic"}
+
+
+def test_checkpoint_round_trip_gives_identical_outputs(trained, tmp_path):
+    out, _ = trained
+    model, meta = load_checkpoint(out)
+    batch = tiny_batch(n=5, seed=7)
+    again = tmp_path / "copy"
+    save_checkpoint(again, model, {"step": meta["step"]})
+    model2, _ = load_checkpoint(again)
+    a, b = model.quantize(batch["x"], batch["mask"]), model2.quantize(batch["x"], batch["mask"])
+    assert torch.equal(a.global_idx, b.global_idx) and torch.equal(a.detail_idx, b.detail_idx)
+    assert torch.equal(a.z_global, b.z_global) and torch.equal(a.z_detail, b.z_detail)
+    da = model.decode(a.z_global, a.z_detail, batch["mask"], generator=torch.Generator().manual_seed(0))
+    db = model2.decode(b.z_global, b.z_detail, batch["mask"], generator=torch.Generator().manual_seed(0))
+    assert torch.equal(da["ee"], db["ee"]) and torch.equal(da["gripper"], db["gripper"])
+    for k, v in model.state_dict().items():  # codebooks and their usage buffers included
+        assert torch.equal(v, model2.state_dict()[k]), k
+
+
+def test_frozen_lexicon_api(trained):
+    out, _ = trained
+    lex = FrozenLexicon.load(out)
+    cfg = lex.config
+    batch = tiny_batch(n=4, seed=3)
+    gi, di, gc, dc = lex.encode(batch)
+    assert gi.shape == (4,) and di.shape == (4, cfg.num_detail_codes)
+    assert gc.shape == (4, cfg.code_dim) and dc.shape == (4, cfg.num_detail_codes, cfg.code_dim)
+    g_book, d_book = lex.codebooks()
+    assert g_book.shape == (cfg.global_codebook_size, cfg.code_dim)
+    assert torch.equal(gc, g_book[gi]) and torch.equal(dc, d_book[di])  # hard codewords
+    assert all(not p.requires_grad for p in lex.model.parameters())
+    rec = lex.decode(gc, dc, 12)
+    assert rec["ee"].shape == (4, 12, 9) and rec["gripper"].shape == (4, 12)
+    assert torch.equal(lex.decode(gc, dc, 12)["ee"], rec["ee"])  # seeded: deterministic
+    lengths = lex.decode(gc, dc, torch.tensor([5, 12, 8, 3]))
+    assert (lengths["ee"][0, 5:] == 0).all() and lengths["mask"].sum() == 28
+    assert lex.normalization == {"kind": "synthetic"}
+
+
+def test_resume_continues_exactly_where_it_stopped(tmp_path):
+    cfg = dict(steps=20, replace_every=5, replace_stop_fraction=0.8, save_every=1000, log_every=5)
+    ds = _dataset(n=24)
+    straight = tmp_path / "straight"
+    train_codebook(tiny_config("no-v3a", **cfg), ds, straight, show_progress=False)
+    split = tmp_path / "split"
+    train_codebook(tiny_config("no-v3a", **cfg), ds, split, until=10, show_progress=False)
+    with pytest.raises(LexibenchError, match="--resume"):
+        train_codebook(tiny_config("no-v3a", **cfg), ds, split, show_progress=False)
+    train_codebook(None, ds, split, steps=20, resume=True, show_progress=False)
+    a, _ = load_checkpoint(straight)
+    b, meta = load_checkpoint(split)
+    assert meta["step"] == 20 and [h["step"] for h in meta["history"]] == [5, 10, 15, 20]
+    for k, v in a.state_dict().items():
+        assert torch.allclose(v, b.state_dict()[k], atol=1e-6), k
+
+
+@pytest.mark.parametrize("damage", ["missing", "garbage_weights", "garbage_json", "no_weights", "wrong_config"])
+def test_a_corrupt_checkpoint_is_one_clear_error(trained, tmp_path, damage):
+    import shutil
+
+    src, _ = trained
+    ckpt = tmp_path / "ckpt"
+    if damage != "missing":
+        shutil.copytree(src, ckpt)
+    if damage == "garbage_weights":
+        (ckpt / "model.safetensors").write_bytes(b"\x00garbage" * 10)
+    elif damage == "garbage_json":
+        (ckpt / "checkpoint.json").write_text("{not json")
+    elif damage == "no_weights":
+        (ckpt / "model.safetensors").unlink()
+    elif damage == "wrong_config":
+        meta = json.loads((ckpt / "checkpoint.json").read_text())
+        meta["config"]["hidden_dim"] = 64
+        (ckpt / "checkpoint.json").write_text(json.dumps(meta))
+    with pytest.raises(LexibenchError) as err:
+        FrozenLexicon.load(ckpt)
+    msg = str(err.value)
+    assert "\n" not in msg and str(ckpt) in msg
+    assert ("does not exist" in msg) if damage == "missing" else ("corrupt VQAA checkpoint" in msg)
+
+
+def test_the_dataset_loader_says_it_is_not_available_yet(tmp_path, monkeypatch):
+    import importlib
+
+    real = importlib.import_module
+
+    def no_dataset(name, *a, **k):
+        if name == "lexibench_plugins.lexicon.dataset":
+            raise ModuleNotFoundError(f"No module named {name!r}", name=name)
+        return real(name, *a, **k)
+
+    monkeypatch.setattr(importlib, "import_module", no_dataset)
+    with pytest.raises(LexibenchError, match=r"AtomAction dataset loader not available yet \(issue 5\)"):
+        load_segments(tmp_path)
+
+
+def test_analysis_reports_usage_perplexity_probe_and_reconstruction(trained, tmp_path):
+    from lexibench_plugins.lexicon.vqaa.analyze import analyze_codebook, render_tables
+
+    out, _ = trained
+    res = analyze_codebook(out, _dataset(n=60, seed=5), tmp_path / "analysis", batch_size=32, euler_steps=4)
+    cfg = FrozenLexicon.load(out).config
+    g, d = res["codebooks"]["global"], res["codebooks"]["detail"]
+    assert g["size"] == cfg.global_codebook_size and 1 <= g["in_use"] <= g["size"]
+    assert 0 < g["normalized_perplexity"] <= 1 and 0 < d["normalized_perplexity"] <= 1
+    assert sum(g["counts"]) == 60 and sum(d["counts"]) == 60 * cfg.num_detail_codes
+    for name in ("global", "detail"):
+        p = res["probe"][name]
+        assert p["folds"] == 5 and p["n"] == 60 and 0 <= p["accuracy"] <= 1 and 0 <= p["majority"] <= 1
+    assert set(res["reconstruction"]["per_type"]) <= set(SyntheticSegments.__init__.__defaults__[2])
+    assert (tmp_path / "analysis" / "tsne_global.png").stat().st_size > 1000
+    assert (tmp_path / "analysis" / "tsne_detail.png").exists()
+    saved = json.loads((tmp_path / "analysis" / "analysis.json").read_text())
+    assert saved["codebooks"]["global"]["in_use"] == g["in_use"]
+    table = render_tables(res)
+    assert "norm. perplexity" in table and "reach" in table
+
+
+def test_linear_probe_beats_the_majority_on_separable_codes():
+    import numpy as np
+
+    from lexibench_plugins.lexicon.vqaa.analyze import linear_probe
+
+    rng = np.random.default_rng(0)
+    y = rng.integers(0, 3, 120)
+    X = np.eye(3)[y] + rng.normal(0, 0.1, (120, 3))
+    groups = np.array([f"t{i % 6}" for i in range(120)])
+    res = linear_probe(X, y, groups)
+    assert res["accuracy"] > 0.95 and res["majority"] < 0.5
+    assert "skipped" in linear_probe(X, y, np.array(["one"] * 120))
+
+
+# ----------------------------------------------------------------------------- commands
+def _cli(args):
+    from lexibench.cli import cli
+
+    return CliRunner().invoke(cli, args, catch_exceptions=True)
+
+
+def test_the_commands_are_attached_to_shared_groups():
+    import click
+
+    from lexibench_plugins.lexicon.commands_vqaa import analyze_group, attach, train_group
+
+    assert train_group() is train_group() and "codebook" in train_group().commands
+    assert "codebook" in analyze_group().commands
+    root = click.Group("root")
+    other = click.Group("train")  # a group another module attached first
+    other.add_command(click.Command("adapter"))
+    root.add_command(other)
+    attach(root)
+    assert set(root.commands["train"].commands) == {"adapter", "codebook"}
+    assert "codebook" in root.commands["analyze"].commands
+
+
+def test_train_and_analyze_commands_end_to_end(tmp_path):
+    out = tmp_path / "ck"
+    sets = sum((["--set", f"{k}={v}"] for k, v in dict(hidden_dim=32, group_dim=16, code_dim=16, num_heads=2,
+               encoder_layers=1, decoder_layers=1, global_codebook_size=6, detail_codebook_size=12,
+               num_detail_codes=3, batch_size=8, log_every=2).items()), [])
+    r = _cli(["train", "codebook", "--synthetic", "--synthetic-segments", "24", "--variant", "no-v3a", *sets,
+              "--steps", "4", "--out", str(out), "--quiet", "--threads", "1"])
+    assert r.exit_code == 0, r.output
+    assert "trained 4 steps" in r.output and (out / "model.safetensors").exists()
+    r = _cli(["analyze", "codebook", str(out), "--synthetic", "--synthetic-segments", "24", "--no-tsne", "--json",
+              "--threads", "1", "--euler-steps", "2"])
+    assert r.exit_code == 0, r.output
+    assert json.loads(r.output)["codebooks"]["global"]["size"] == 6
+
+
+def test_command_errors_are_one_line_without_traceback(tmp_path, capsys):
+    from lexibench.cli import main
+
+    for args in (["train", "codebook", "--out", str(tmp_path / "x")],
+                 ["train", "codebook", "--synthetic", "--variant", "bogus", "--out", str(tmp_path / "y")],
+                 ["analyze", "codebook", str(tmp_path / "y"), "--synthetic"]):
+        with pytest.raises(SystemExit) as exit_:
+            main(args)
+        err = capsys.readouterr().err.strip()
+        assert exit_.value.code == 2, (args, err)
+        assert err.startswith("Error: ") and "\n" not in err and "Traceback" not in err, err
+    # the real entry point, in its own process, on a missing checkpoint
+    proc = subprocess.run([sys.executable, "-m", "lexibench", "analyze", "codebook", str(tmp_path / "nope"),
+                           "--synthetic"], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2
+    assert proc.stderr.strip() == f"Error: checkpoint {tmp_path / 'nope'} does not exist"

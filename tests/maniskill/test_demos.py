@@ -1,0 +1,101 @@
+"""Demonstration files: they round-trip, and ``lexibench demos collect`` writes them from
+real expert runs (dense state, keyframe ends, phases, observations, JSON sidecar)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import yaml
+
+from lexibench_plugins.maniskill.demos import Demo, demo_env_seed, load_demos, write_demos
+
+
+def _demo(seed: int, k: int = 3, t: int = 30) -> Demo:
+    rng = np.random.default_rng(seed)
+    ends = np.sort(rng.choice(np.arange(1, t - 1), size=k - 1, replace=False)).tolist() + [t - 1]
+    return Demo(
+        task="pick_cube", sim_task="PickCube-v1", env_seed=seed, instruction="pick up the cube", variation=1,
+        success=True,
+        state={"joint_positions": rng.normal(size=(t, 7)).astype(np.float32),
+               "gripper_closed": (rng.random((t, 1)) > 0.5).astype(np.float32)},
+        keyframe_ends=np.array(ends), phases=["approach", "grasp", "lift"][:k], objects=["cube"] * k,
+        statuses=["reached"] * k,
+        actions={"position": rng.normal(size=(k, 3)), "quaternion": rng.normal(size=(k, 4)),
+                 "gripper_open": np.array([True, False, False][:k]), "ignore_collisions": np.zeros(k, bool)},
+        observations={"front": {"rgb": rng.integers(0, 255, (k + 1, 8, 8, 3), dtype=np.uint8),
+                                "depth": rng.random((k + 1, 8, 8)).astype(np.float32)}},
+    )
+
+
+def test_demo_files_round_trip(tmp_path):
+    demos = [_demo(1), _demo(2)]
+    path = write_demos(tmp_path / "pick_cube.h5", demos, env_info={"env_id": "LexiPickCube-v1"})
+    for source in (path, path.with_suffix(".json"), tmp_path):
+        back = load_demos(source)
+        assert len(back) == 2
+        for a, b in zip(demos, back):
+            assert (a.task, a.sim_task, a.env_seed, a.instruction, a.variation, a.success) == \
+                   (b.task, b.sim_task, b.env_seed, b.instruction, b.variation, b.success)
+            assert a.phases == b.phases and a.objects == b.objects and a.statuses == b.statuses
+            np.testing.assert_array_equal(a.keyframe_ends, b.keyframe_ends)
+            np.testing.assert_array_equal(a.phase_starts, b.phase_starts)
+            for k in a.state:
+                np.testing.assert_array_equal(a.state[k], b.state[k])
+            for k in a.actions:
+                np.testing.assert_array_equal(a.actions[k], b.actions[k])
+            np.testing.assert_array_equal(a.observations["front"]["rgb"], b.observations["front"]["rgb"])
+    side = json.loads(path.with_suffix(".json").read_text())
+    assert side["env_info"]["env_id"] == "LexiPickCube-v1"
+    assert [e["traj"] for e in side["episodes"]] == ["traj_0", "traj_1"]
+    assert side["episodes"][0]["env_seed"] == 1 and side["episodes"][0]["elapsed_steps"] == 30
+
+
+def test_phase_boundaries_tile_the_demo():
+    d = _demo(3)
+    assert d.phase_starts[0] == 0
+    np.testing.assert_array_equal(d.phase_starts[1:], d.phase_ends[:-1] + 1)
+    assert d.phase_ends[-1] == d.num_steps - 1
+
+
+def test_demo_seeds_are_stable_and_differ_from_evaluation_seeds():
+    from lexibench.protocol import derive_env_seed
+
+    assert demo_env_seed("smoke", "pick_cube", 0) == demo_env_seed("smoke", "pick_cube", 0)
+    assert demo_env_seed("smoke", "pick_cube", 0) != demo_env_seed("smoke", "pick_cube", 1)
+    assert demo_env_seed("smoke", "pick_cube", 0) != derive_env_seed("smoke", "pick_cube", 0, 0)
+
+
+def test_collect_writes_real_demos(tmp_path):
+    """``lexibench demos collect`` end to end on PickCube (two demos)."""
+    from click.testing import CliRunner
+
+    from lexibench.cli import cli
+
+    suite = tmp_path / "mini.yaml"
+    suite.write_text(yaml.safe_dump({
+        "name": "mini", "simulator": "maniskill",
+        "simulator_options": {"cameras": ["front", "wrist"], "image_size": 64, "point_cloud": False},
+        "tasks": [{"name": "pick_cube", "sim_task": "PickCube-v1", "split": "seen",
+                   "instruction": "pick up the red cube", "variations": ["lift the red cube"]}],
+    }))
+    out = tmp_path / "demos"
+    result = CliRunner().invoke(cli, ["demos", "collect", "--suite", str(suite), "--per-task", "2",
+                                      "--out", str(out)], catch_exceptions=False)
+    assert result.exit_code == 0, result.output
+    assert "pick_cube" in result.output
+    demos = load_demos(out / "pick_cube.h5")
+    assert len(demos) == 2
+    side = json.loads((out / "pick_cube.json").read_text())
+    # failed attempts (if any) are retried on further seeds; only successes are kept
+    assert side["successes"] == 2 and side["attempts"] >= 2
+    for d, e in zip(demos, side["episodes"]):
+        k = len(d.keyframe_ends)
+        assert d.success and d.phases == ["approach", "grasp", "lift", "transfer"][:k]
+        assert d.keyframe_ends[-1] == d.num_steps - 1 and np.all(np.diff(d.keyframe_ends) > 0)
+        assert d.state["joint_velocities"].shape == (d.num_steps, 7)
+        assert d.observations["front"]["rgb"].shape == (k + 1, 64, 64, 3)
+        assert d.observations["wrist"]["depth"].shape == (k + 1, 64, 64)
+        assert d.instruction in ("pick up the red cube", "lift the red cube")
+        assert e["env_seed"] == d.env_seed
+        assert e["elapsed_steps"] == d.num_steps
