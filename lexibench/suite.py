@@ -14,8 +14,8 @@ A suite file::
         sim_task: PickCube-v1
         split: seen               # seen | unseen
         category: transport
-        instruction: pick up the cube
-        variations: [lift the cube]
+        instruction: pick up the cube   # optional: without it the simulator's task library
+        variations: [lift the cube]     #   supplies the instruction and its paraphrases
         max_keyframes: 10
         options: {}               # passed to the simulator for this task
 """
@@ -48,7 +48,7 @@ _TASK_KEYS = {
     "name": str, "sim_task": str, "split": str, "category": str, "instruction": str,
     "variations": list, "max_keyframes": int, "options": dict,
 }
-_REQUIRED_TASK_KEYS = ("name", "sim_task", "split", "instruction")
+_REQUIRED_TASK_KEYS = ("name", "sim_task", "split")
 
 
 @dataclass(frozen=True)
@@ -156,8 +156,10 @@ def parse_suite(data: Any, source: str = "<suite>") -> Suite:
         names.add(name)
         if t["split"] not in SPLITS:
             fail(f"{where}split", f"must be 'seen' or 'unseen', got {t['split']!r}")
-        if not t["instruction"].strip():
-            fail(f"{where}instruction", "must not be empty")
+        if "instruction" in t and not t["instruction"].strip():
+            fail(f"{where}instruction", "must not be empty (leave it out to use the simulator's own)")
+        if "variations" in t and "instruction" not in t:
+            fail(f"{where}variations", "needs an instruction beside it")
         variations = t.get("variations", [])
         for j, v in enumerate(variations):
             if not isinstance(v, str) or not v.strip():
@@ -167,7 +169,7 @@ def parse_suite(data: Any, source: str = "<suite>") -> Suite:
             fail(f"{where}max_keyframes", f"must be at least 1, got {kf}")
         tasks.append(TaskSpec(
             name=name, sim_task=t["sim_task"], split=t["split"], category=t.get("category", ""),
-            instruction=t["instruction"], variations=tuple(variations), max_keyframes=kf,
+            instruction=t.get("instruction", ""), variations=tuple(variations), max_keyframes=kf,
             options=dict(t.get("options", {})),
         ))
     return Suite(

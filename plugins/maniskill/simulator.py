@@ -189,6 +189,9 @@ class ManiSkillSimulator(Simulator):
 
             cached.robot_ids = robot_segmentation_ids(env)
         self._current, self._ms_task, self._task = cached, ms_task, task
+        if not instruction:  # the suite leaves the wording to the task library
+            pool = (ms_task.instruction, *ms_task.variations)
+            instruction = pool[int(env_seed) % len(pool)]
         self._instruction = _format_instruction(instruction, env, task.sim_task)
         self._keyframe = 0
         return self.observe(last_status=None)
