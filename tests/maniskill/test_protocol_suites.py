@@ -14,10 +14,22 @@ def library():
     return TASKS
 
 
-def _phases(ms_task):
-    # phases may depend on the variation; a callable is asked with no env for its full vocabulary
-    phases = ms_task.phases
-    return set(phases) if not callable(phases) else set(getattr(ms_task, "phase_vocabulary", ()) or ())
+def _phases(ms_task, seeds=range(4)):
+    """Every atomic action the task's expert uses; variation-dependent phases over a few seeds."""
+    if not callable(ms_task.phases):
+        return set(ms_task.phases)
+    import gymnasium as gym
+
+    env = gym.make(ms_task.env_id, obs_mode="none", sim_backend="cpu", control_mode="pd_joint_pos",
+                   render_mode=None, **ms_task.make_kwargs).unwrapped
+    try:
+        out = set()
+        for seed in seeds:
+            env.reset(seed=seed)
+            out |= set(ms_task.phases_for(env))
+        return out
+    finally:
+        env.close()
 
 
 @pytest.mark.parametrize("suite", ["rlbench26", "seen", "unseen", "smoke"])
@@ -37,6 +49,7 @@ def test_the_protocol_split_is_the_papers():
         {t.name for t in s.tasks}
 
 
+@pytest.mark.slow
 def test_unseen_tasks_use_only_atomic_actions_seen_tasks_use(library):
     s = resolve_suite("rlbench26")
     seen_actions = set().union(*(_phases(library[t.sim_task]) for t in s.tasks if t.split == "seen"))

@@ -57,13 +57,17 @@ class MSTask:
     phases: tuple[str, ...] | Callable[[Any], tuple[str, ...]] = ()
     #: One completion predicate per phase (see :data:`PhaseChecks`); None until written.
     phase_checks: PhaseChecks | None = None
-    #: The objects each phase acts on, in order (parallel to ``phases``).
-    phase_objects: tuple[str, ...] = ()
+    #: The objects each phase acts on, in order (parallel to ``phases``; callable like it).
+    phase_objects: tuple[str, ...] | Callable[[Any], tuple[str, ...]] = ()
 
 
     def phases_for(self, env: Any) -> tuple[str, ...]:
         """The phase labels of the episode ``env`` was reset to."""
         return tuple(self.phases(env)) if callable(self.phases) else tuple(self.phases)
+
+    def phase_objects_for(self, env: Any) -> tuple[str, ...]:
+        """The objects of the phases of the episode ``env`` was reset to."""
+        return tuple(self.phase_objects(env)) if callable(self.phase_objects) else tuple(self.phase_objects)
 
 
 TASKS: dict[str, MSTask] = {}
