@@ -268,6 +268,8 @@ class KeyframeExecutor:
         gripper_steps = GRIPPER_STEPS if want != self.gripper else 0
         budget = self.max_steps - gripper_steps
         path = plan["position"]
+        if len(path) == 0:  # already at the target: hold the current arm configuration
+            path = self._qpos()[None, :7]  # the Panda arm joints (the fingers follow the gripper command)
         path_fits = len(path) <= budget
         steps = 0
         for waypoint in path[:budget]:

@@ -14,7 +14,7 @@ from lexibench_plugins.maniskill.tasks import TASKS, load_all
 load_all()
 #: the wrapped ManiSkill built-ins this module covers (other modules hold lexibench's own)
 BUILTINS = ["PickCube-v1", "StackCube-v1", "PushCube-v1", "PullCube-v1", "LiftPegUpright-v1", "PullCubeTool-v1",
-            "PlaceSphere-v1", "StackPyramid-v1", "PokeCube-v1", "PegInsertionSide-v1"]
+            "PlaceSphere-v1", "StackPyramid-v1", "PokeCube-v1"]
 
 
 def test_keyframe_refuses_unknown_phases():

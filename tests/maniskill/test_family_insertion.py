@@ -24,6 +24,7 @@ FAMILY = {
     "BasketballInHoop-v1": "basketball_in_hoop",
     "InsertPegInHole-v1": "insert_peg_in_hole",
     "PlaceBlockOnTarget-v1": "place_block_on_target",
+    "InsertUsbInComputer-v1": "insert_usb_in_computer",
 }
 #: the actors a camera must see, per task (attribute names on the env)
 ACTORS = {
@@ -33,9 +34,13 @@ ACTORS = {
     "BasketballInHoop-v1": ("ball", "hoop"),
     "InsertPegInHole-v1": ("peg", "block"),
     "PlaceBlockOnTarget-v1": ("block", "target_marker"),
+    "InsertUsbInComputer-v1": ("usb", "computer"),
 }
-#: the phase after which the held object is dropped, per task
-DROP_AFTER = {name: ("lift", "transfer") for name in FAMILY}
+#: the phases after which the held object is dropped. After the lift, the drop must fail
+#: the task; after the transfer the object hangs right over its target (the ring over its
+#: peg, the ball over the hoop), where a drop may legitimately succeed, so there only the
+#: transfer predicate (the object is held) must fail.
+DROP_AFTER = ("lift", "transfer")
 
 NAMES = list(FAMILY)
 
@@ -79,11 +84,13 @@ def _run_expert(sim, name, seed, stop_after=None):
 
 
 def _hold(sim, gripper_open=True, n=3):
-    """Repeat the current TCP pose ``n`` times with the gripper set; the last success."""
+    """Hover at the current TCP pose ``n`` keyframes (1 cm up and down: a keyframe at
+    exactly the current pose plans an empty path, which the executor does not take) with
+    the gripper set; the last keyframe's success."""
     env = sim.env
     success = None
-    for _ in range(n):
-        p = env.agent.tcp.pose.p[0].cpu().numpy().astype(np.float64)
+    for k in range(n):
+        p = env.agent.tcp.pose.p[0].cpu().numpy().astype(np.float64) + [0.0, 0.0, 0.01 if k % 2 == 0 else -0.01]
         q = env.agent.tcp.pose.q[0].cpu().numpy().astype(np.float64)
         success = sim.step(KeyframeAction(position=p, quaternion=q, gripper_open=gripper_open,
                                           ignore_collisions=True)).success
@@ -131,14 +138,15 @@ def test_doing_nothing_fails(sim, name):
 @pytest.mark.parametrize("name", NAMES)
 def test_dropping_the_object_fails_its_phase(sim, name):
     task = _task(name)
-    for phase in DROP_AFTER[name]:
+    for phase in DROP_AFTER:
         success, done, env = _run_expert(sim, name, 0, stop_after=phase)
         assert not success and done[-1] == (phase, True), done
-        assert not _hold(sim, gripper_open=True, n=2)  # open the gripper where it is
+        dropped_success = _hold(sim, gripper_open=True, n=2)  # open the gripper where it is
         checks = task.phase_checks(env)
         k = task.phases.index(phase)
         assert not checks[k](env), f"{phase} still holds after the drop"
-        assert not env._success()
+        if phase == "lift":
+            assert not dropped_success and not env._success()
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -151,11 +159,9 @@ def test_instruction_names_the_variation_and_follows_the_seed(sim, name):
         fields = env.instruction_fields()
         for template in (task.instruction, *task.variations):
             template.format(**fields)  # every template's placeholders are provided
-        pose = env.agent.tcp.pose.p.clone()
         seen.add(tuple(sorted(fields.items())))
         sim.reset(_spec(name), seed, task.instruction)
         assert env.instruction_fields() == fields  # the seed determines the variation
-        del pose
     if "{" in task.instruction:
         assert len(seen) >= 2, seen
 

@@ -12,9 +12,10 @@ from lexibench_plugins.maniskill.experts.common import ATOMIC_ACTIONS
 from lexibench_plugins.maniskill.tasks import TASKS, load_all
 
 RUNNABLE = ["PickCube-v1", "StackCube-v1", "PushCube-v1", "PullCube-v1", "LiftPegUpright-v1", "PullCubeTool-v1",
-            "PlaceSphere-v1", "StackPyramid-v1", "PokeCube-v1", "PegInsertionSide-v1"]
-REFUSED = ["RollBall-v1", "PlugCharger-v1", "OpenCabinetDrawer-v1", "TurnFaucet-v1", "PickSingleYCB-v1",
-           "PickClutterYCB-v1", "AssemblingKits-v1"]
+            "PlaceSphere-v1", "StackPyramid-v1", "PokeCube-v1"]
+#: registered but refused: expert below the 90% bar, no keyframe expert, or assets needed
+REFUSED = ["RollBall-v1", "PlugCharger-v1", "PegInsertionSide-v1", "OpenCabinetDrawer-v1", "TurnFaucet-v1",
+           "PickSingleYCB-v1", "PickClutterYCB-v1", "AssemblingKits-v1"]
 #: The modules of the wrapped ManiSkill built-ins (other modules hold lexibench's own tasks).
 MODULES = ["pick_cube", "stack_cube", "push_cube", "lift_peg_upright", "pull_cube_tool", "place_sphere",
            "stack_pyramid", "poke_cube", "peg_insertion_side", "plug_charger", "roll_ball", "needs_assets"]

@@ -87,7 +87,7 @@ def linear_probe(X: np.ndarray, y: np.ndarray, groups: np.ndarray, n_splits: int
 
 
 def _tsne_plot(features: np.ndarray, codebook: np.ndarray, assigned: np.ndarray, counts: np.ndarray,
-               title: str, path: Path, seed: int, max_points: int = 2000) -> None:
+               title: str, path: Path, seed: int, max_points: int = 1000) -> None:
     import matplotlib
 
     matplotlib.use("Agg")

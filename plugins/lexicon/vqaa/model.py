@@ -36,6 +36,12 @@ class Codes:
     stats: dict[str, torch.Tensor] = field(default_factory=dict)
 
 
+def _relative_error(u: torch.Tensor, e: torch.Tensor) -> torch.Tensor:
+    """Mean ||u - e_k*|| / ||u||: how far features sit from their codewords (a health statistic)."""
+    with torch.no_grad():
+        return ((u - e).norm(dim=-1) / u.norm(dim=-1).clamp_min(1e-8)).mean()
+
+
 class VQAA(nn.Module):
     """Vector-Quantized Atomic Action model (paper Sec. 4.3)."""
 
@@ -77,10 +83,12 @@ class VQAA(nn.Module):
             q = self.global_vq(enc.u_global)
             out.update(z_global=q.z, global_idx=q.indices, global_codeword=q.codeword)
             stats["perplexity_global"] = q.perplexity
+            stats["quant_error_global"] = _relative_error(enc.u_global, q.codeword)
         if self.detail_vq is not None:
             q = self.detail_vq(enc.u_detail)
             out.update(z_detail=q.z, detail_idx=q.indices, detail_codeword=q.codeword)
             stats["perplexity_detail"] = q.perplexity
+            stats["quant_error_detail"] = _relative_error(enc.u_detail, q.codeword)
         return Codes(**out, stats=stats)
 
     # ------------------------------------------------------------------ losses

@@ -30,7 +30,7 @@ from .model import VQAA
 from .synthetic import collate_segments
 
 LOSS_KEYS = ("L_VQAA", "L_AA", "L_pos", "L_rot", "L_grip", "L_sep", "L_AG", "L_future")
-STAT_KEYS = ("perplexity_global", "perplexity_detail")
+STAT_KEYS = ("perplexity_global", "perplexity_detail")  # plotted; quant_error_* is logged too
 
 
 def lambda_future_at(cfg: VQAAConfig, step: int) -> float:
@@ -82,9 +82,12 @@ def build_optimizer(model: VQAA, cfg: VQAAConfig):
     The parameter set never changes: freezing the visual encoder later only stops its gradients,
     so the optimizer state saved before and after the freeze has the same layout.
     """
+    # Codebooks get no weight decay: it would pull every codeword toward the origin, away from
+    # the encoder outputs they quantize (and NSVQ has no codebook loss pulling them back).
+    books = {id(vq.codebook) for vq in (model.global_vq, model.detail_vq) if vq is not None}
     params = [p for p in model.parameters() if p.requires_grad]
-    decay = [p for p in params if p.dim() >= 2]
-    no_decay = [p for p in params if p.dim() < 2]
+    decay = [p for p in params if p.dim() >= 2 and id(p) not in books]
+    no_decay = [p for p in params if p.dim() < 2 or id(p) in books]
     opt = torch.optim.AdamW([{"params": decay, "weight_decay": cfg.weight_decay},
                              {"params": no_decay, "weight_decay": 0.0}], lr=cfg.lr)
     sched = torch.optim.lr_scheduler.LambdaLR(opt, lambda s: lr_factor(cfg, s))

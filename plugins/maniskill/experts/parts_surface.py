@@ -107,7 +107,7 @@ def press_point(art: Any, spec: Any, inset: float) -> np.ndarray:
     from ..tasks.parts_surface import hinge_frame, lid_angle
 
     hinge, axis = hinge_frame(art, spec)
-    fwd = np.cross(axis, [0.0, 0.0, 1.0])  # the root's -x: from the hinge toward the front
+    fwd = np.cross([0.0, 0.0, 1.0], axis)  # the root's -x: from the hinge toward the front
     fwd /= np.linalg.norm(fwd)
     a = lid_angle(art)
     p = hinge + fwd * inset
@@ -136,6 +136,36 @@ def lid_press(env: Any, art: Any, spec: Any, obj: str, inset: float, clearance: 
                    ignore_collisions=True)
 
 
+def front_grip_pose(env: Any, art: Any, spec: Any) -> sapien.Pose:
+    """The grasp of a lid's front grip (:class:`LidSpec.grip`) from the front: the hand
+    horizontal, pointing away from the robot, its fingers closing on the grip's top and
+    bottom faces. Of the two closing signs, the reachable one nearer the wrist's current
+    turn is used."""
+    from ..tasks.parts_surface import lid_point
+    from .common import first_reachable
+
+    c = lid_point(art, spec, spec.grip_center())
+    R = art.pose.sp.to_transformation_matrix()[:3, :3]
+    approaching = R @ np.array([1.0, 0.0, 0.0])
+    poses = [env.agent.build_grasp_pose(approaching, s * (R @ np.array([0.0, 0.0, 1.0])), c) for s in (1.0, -1.0)]
+    return first_reachable(env, poses)
+
+
+def lid_flip_open(env: Any, art: Any, spec: Any, obj: str, angle: float,
+                  pre: float = 0.05) -> Iterator[ExpertKeyframe]:
+    """approach (in front of the grip) -> grasp (the grip) -> flip-open (the held hand
+    turned about the hinge to ``angle``: the screw planner follows the lid's arc)."""
+    from ..tasks.parts_surface import hinge_frame, lid_angle
+    from .common import back_off
+
+    grasp = front_grip_pose(env, art, spec)
+    yield keyframe(back_off(grasp, pre), True, "approach", obj)
+    yield keyframe(grasp, False, "grasp", obj, ignore_collisions=True)
+    hinge, axis = hinge_frame(art, spec)
+    turn = float(angle) - lid_angle(art)
+    yield keyframe(turn_about(tcp_pose(env), hinge, axis, turn), False, "flip-open", obj, ignore_collisions=True)
+
+
 def held_tool_tcp(env: Any, tool: Any, tool_target: sapien.Pose) -> sapien.Pose:
     """The TCP pose that puts the held ``tool`` at ``tool_target`` (from its measured
     pose in the hand)."""
@@ -143,4 +173,4 @@ def held_tool_tcp(env: Any, tool: Any, tool_target: sapien.Pose) -> sapien.Pose:
     return tool_target * hand_to_tool.inv()
 
 
-__all__ = ["press_point", "lid_press", "FINGERTIP", "push", "push_start", "push_end", "push_phase", "turn_about", "held_tool_tcp", "unit_xy"]
+__all__ = ["front_grip_pose", "lid_flip_open", "press_point", "lid_press", "FINGERTIP", "push", "push_start", "push_end", "push_phase", "turn_about", "held_tool_tcp", "unit_xy"]

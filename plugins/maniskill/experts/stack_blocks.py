@@ -45,7 +45,8 @@ def expert(sim: Any) -> Iterator[ExpertKeyframe]:
     (approach (up off the tower) -> approach -> grasp -> lift -> transfer -> place) for
     each further one."""
     env = unwrap(sim)
-    for level, i in enumerate(stack_order(env)):
+    order = stack_order(env)
+    for level, i in enumerate(order):
         b = env.blocks[i]
         if level:
             yield retreat(env, "block")

@@ -14,7 +14,9 @@ behind it (pushing its inner face toward the robot), which puts the hand beyond 
 Panda's comfortable reach and pointing back at its own base.
 
 **Randomizations**
-- the box's xy: x uniform in [-0.08, 0.0], y in [-0.1, 0.1] (yaw fixed: hinge at the back)
+- the box (14 x 12 x 7 cm, a 17 cm lid with a front flap): x uniform in [-0.06, 0.02],
+  |y| in [0.15, 0.2] on a random side (yaw fixed: hinge at the back); off the centre line
+  so that the open lid is clear of the robot's start pose
 - the lid's start angle: uniform in [35, 55] degrees
 
 **Success Conditions**
@@ -39,21 +41,24 @@ from .scene import LexiTableEnv
 
 @register_env("CloseBox-v1", max_episode_steps=200)
 class CloseBoxEnv(LexiTableEnv):
-    SPEC = LidSpec(body=(0.08, 0.1, 0.05), hollow=True, lid_half=(0.095, 0.1, 0.005),
-                   grip=(0.0, 0.06, 0.0225, 0.004, -0.0175), friction=0.3, damping=0.3)
-    BOX_X = (-0.08, 0.0)
-    BOX_Y = (-0.1, 0.1)
+    SPEC = LidSpec(body=(0.07, 0.06, 0.035), hollow=True, lid_half=(0.085, 0.06, 0.005),
+                   grip=(0.0, 0.045, 0.0225, 0.004, -0.0175), friction=0.0, damping=0.3)
+    BOX_X = (-0.06, 0.02)
+    #: |y| of the box's centre (its side is random): the open lid stays clear of the
+    #: fingers of the robot's start pose, which hang over the table's centre line
+    BOX_Y = (0.15, 0.2)
     START_DEG = (35.0, 55.0)
     CLOSED = 0.12
     #: where the expert presses: this far in front of the hinge
-    PRESS_INSET = 0.09
+    PRESS_INSET = 0.08
     APPROACH_CLEARANCE = 0.03
 
     def _load_objects(self, options):
         self.box = build_hinged_lid(self.scene, "box", self.SPEC)
 
     def _init_objects(self, rng):
-        self.box.set_pose(sapien.Pose([rng.uniform(*self.BOX_X), rng.uniform(*self.BOX_Y), 0.0]))
+        side = 1.0 if rng.randint(2) else -1.0
+        self.box.set_pose(sapien.Pose([rng.uniform(*self.BOX_X), side * rng.uniform(*self.BOX_Y), 0.0]))
         self.start_angle = float(np.deg2rad(rng.uniform(*self.START_DEG)))
         set_lid_angle(self.box, self.start_angle)
 

@@ -198,14 +198,8 @@ def hold_lid(art: Any) -> None:
     """
     import torch
 
-    lid = art.get_links()[1]._objs[0]
-    pose = lid.get_pose() * lid.get_cmass_local_pose()
-    joint = art.get_active_joints()[0]._objs[0]
-    jp = lid.get_pose() * joint.get_pose_in_child()
-    axis = jp.to_transformation_matrix()[:3, 0]
-    g = np.array([0.0, 0.0, -9.81]) * lid.get_mass()
-    torque = float(np.cross(np.asarray(pose.p) - np.asarray(jp.p), g) @ axis)
-    art.set_qf(torch.tensor([[-torque]], dtype=torch.float32))
+    qf = art._objs[0].compute_passive_force(True, False)  # gravity only (CPU: one articulation)
+    art.set_qf(torch.as_tensor(np.asarray(qf, dtype=np.float32).reshape(1, -1)))
 
 
 def lid_angle(art: Any) -> float:

@@ -16,6 +16,9 @@ simulator mounts its own wrist camera on the hand).
 - the peg's head is inside the hole's cross-section and at most 1.5 cm short of the
   box's centre along the hole
 
+Left out: the expert (kept, for work on it) succeeds on too few seeds, so the task is
+registered with ``unavailable`` and the simulator refuses it; see docs/maniskill-tasks.md.
+
 **Atomic-Action Sequence**
 approach (peg) -> grasp (peg) -> lift (peg) -> transfer (peg, in front of the hole) ->
 pose-adjust (peg, up to three closed-loop corrections) -> insert (into the box)
@@ -25,6 +28,11 @@ from __future__ import annotations
 
 from ..experts.peg_insertion_side import expert
 from .base import MSTask, register_task
+
+#: Why the simulator refuses the task: its expert is below the library's 90% bar.
+UNAVAILABLE = ("scripted expert below the 90% bar (measured 35 of the first 46 of 50 seeds): the peg jams at "
+               "the hole's 3 mm clearance when the closed-loop alignment has not converged; see "
+               "docs/maniskill-tasks.md")
 
 TASK = register_task(MSTask(
     sim_task="PegInsertionSide-v1",
@@ -38,4 +46,5 @@ TASK = register_task(MSTask(
     expert=expert,
     phases=("approach", "grasp", "lift", "transfer", "pose-adjust", "insert"),
     phase_objects=("peg", "peg", "peg", "peg", "peg", "box"),
+    unavailable=UNAVAILABLE,
 ))

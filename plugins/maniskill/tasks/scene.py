@@ -87,7 +87,8 @@ def _add_shapes(scene, builder, shapes: Sequence[Shape]) -> None:
     for s in shapes:
         material = None
         if s.friction is not None:
-            material = scene.create_physical_material(s.friction, s.friction, 0.0)
+            # static = dynamic friction, no restitution (ManiSkill's scene has no material factory)
+            material = sapien.physx.PhysxMaterial(s.friction, s.friction, 0.0)
         if s.kind == "box":
             if s.collision:
                 builder.add_box_collision(pose=s.pose, half_size=s.size, material=material)
@@ -225,8 +226,12 @@ class LexiTableEnv(BaseEnv):
             self.table_scene.initialize(env_idx)
             self._init_objects(self.episode_rng())
 
-    def episode_rng(self) -> np.random.Generator:
-        """The episode's random generator (seeded by ``reset(seed=...)``; one env per process on CPU)."""
+    def episode_rng(self) -> np.random.RandomState:
+        """The episode's random state (seeded by ``reset(seed=...)``; one env per process on CPU).
+
+        ManiSkill keeps a ``numpy.random.RandomState`` per env: draw with ``uniform``,
+        ``randint``, ``choice``, ``permutation`` (not the Generator-only ``integers``).
+        """
         return self._batched_episode_rng[0]
 
     def evaluate(self) -> dict[str, Any]:
@@ -240,7 +245,7 @@ class LexiTableEnv(BaseEnv):
     def _load_objects(self, options: dict) -> None:
         raise NotImplementedError
 
-    def _init_objects(self, rng: np.random.Generator) -> None:
+    def _init_objects(self, rng: np.random.RandomState) -> None:
         raise NotImplementedError
 
     def _success(self) -> bool:

@@ -42,8 +42,9 @@ class TurnTapEnv(LexiTableEnv):
 
     SIDES = ("left", "right")
     HANDLE_Y = 0.085  # the handles' offset from the pipe, along the tap's y axis
-    #: The handles stand higher than the pipe, so the hand clears it while it turns.
-    PILLAR_TOP = 0.11
+    #: The handles stand higher than the pipe, so the hand clears it while it turns, and
+    #: low enough to stay well under the hand's start pose.
+    PILLAR_TOP = 0.06
     BAR_HALF = (0.01, 0.035, 0.012)  # the bar points sideways (along the tap's y) at rest
     STEM_HALF = 0.008  # half height of the stem between the pillar and the bar
     X_RANGE = (-0.05, 0.15)
@@ -57,8 +58,8 @@ class TurnTapEnv(LexiTableEnv):
     def _load_objects(self, options: dict):
         base = LinkSpec("base", [
             box((0.05, 0.12, 0.008), (0, 0, 0.008), "silver"),
-            cylinder(0.018, 0.045, (0, 0, 0.061), "silver", q=UPRIGHT),
-            box((0.04, 0.012, 0.01), (-0.035, 0, 0.095), "silver"),  # the spout, toward the robot
+            cylinder(0.018, 0.03, (0, 0, 0.046), "silver", q=UPRIGHT),
+            box((0.04, 0.012, 0.008), (-0.035, 0, 0.064), "silver"),  # the spout, toward the robot
             cylinder(0.016, (self.PILLAR_TOP - 0.016) / 2, (0, self.HANDLE_Y, 0.016 + (self.PILLAR_TOP - 0.016) / 2),
                      "gray", q=UPRIGHT),
             cylinder(0.016, (self.PILLAR_TOP - 0.016) / 2, (0, -self.HANDLE_Y, 0.016 + (self.PILLAR_TOP - 0.016) / 2),
