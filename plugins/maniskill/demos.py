@@ -395,6 +395,7 @@ def measure(task_names: Sequence[str], seeds: int, simulator_options: dict[str, 
     simulator is built with ``simulator_options`` (rendering settings do not change the
     physics, so a single small camera keeps this cheap).
     """
+    from lexibench.errors import LexibenchError
     from lexibench.plugins import get_registry
 
     from .experts.runner import run_expert_episode, task_spec_for
@@ -404,8 +405,14 @@ def measure(task_names: Sequence[str], seeds: int, simulator_options: dict[str, 
     out = []
     try:
         for name in task_names:
-            spec = task_spec_for(name)
             res = TaskCollection(task=name, sim_task=name, requested=seeds)
+            try:
+                spec = task_spec_for(name)
+                sim.validate_task(spec)  # refused tasks are reported, not measured
+            except (KeyError, LexibenchError) as exc:
+                res.error = str(exc) if isinstance(exc, LexibenchError) else f"unknown task {name!r}"
+                out.append(res)
+                continue
             t0 = time.perf_counter()
             kfs, steps = [], []
             for i in range(seeds):

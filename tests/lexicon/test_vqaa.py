@@ -264,3 +264,22 @@ def test_each_segment_is_encoded_independently_of_the_batch_padding():
         alone = model.quantize(batch["x"][i:i + 1, :n], batch["mask"][i:i + 1, :n])
         assert torch.allclose(alone.encoder.u_global[0], full.encoder.u_global[i], atol=1e-5)
         assert torch.equal(alone.detail_idx[0], full.detail_idx[i])
+
+
+def test_codebooks_get_no_weight_decay_and_their_own_learning_rate():
+    from lexibench_plugins.lexicon.vqaa.train import build_optimizer
+
+    cfg = tiny_config("no-v3a", codebook_lr_mult=5.0, weight_decay=0.1)
+    model = VQAA(cfg)
+    opt, _ = build_optimizer(model, cfg)
+    books = {id(model.global_vq.codebook), id(model.detail_vq.codebook)}
+    groups = [g for g in opt.param_groups if any(id(p) in books for p in g["params"])]
+    assert len(groups) == 1 and groups[0]["weight_decay"] == 0.0 and groups[0]["lr"] == 5.0 * cfg.lr
+    assert sum(len(g["params"]) for g in opt.param_groups) == len([p for p in model.parameters() if p.requires_grad])
+
+
+def test_code_norm_fixes_the_scale_of_the_code_features():
+    model = VQAA(tiny_config("no-v3a", code_norm=True)).eval()
+    enc = model.encoder(*(lambda b: (b["x"] * 50, b["mask"]))(tiny_batch()))
+    assert torch.allclose(enc.u_global.mean(-1), torch.zeros(6), atol=1e-4)
+    assert torch.allclose(enc.u_detail.std(-1, unbiased=False), torch.ones(6, 3), atol=1e-2)

@@ -25,6 +25,7 @@ FAMILY = {
     "InsertPegInHole-v1": "insert_peg_in_hole",
     "PlaceBlockOnTarget-v1": "place_block_on_target",
     "InsertUsbInComputer-v1": "insert_usb_in_computer",
+    "ReorientObject-v1": "reorient_object",
 }
 #: the actors a camera must see, per task (attribute names on the env)
 ACTORS = {
@@ -35,6 +36,7 @@ ACTORS = {
     "InsertPegInHole-v1": ("peg", "block"),
     "PlaceBlockOnTarget-v1": ("block", "target_marker"),
     "InsertUsbInComputer-v1": ("usb", "computer"),
+    "ReorientObject-v1": ("block", "pad"),
 }
 #: the phases after which the held object is dropped. After the lift, the drop must fail
 #: the task; after the transfer the object hangs right over its target (the ring over its

@@ -1,4 +1,4 @@
-"""The mechanisms family (docs/tasks/mechanisms.md): buttons, switches, jar lids.
+"""The mechanisms family (docs/tasks/mechanisms.md): buttons, switches, jar lids, taps.
 
 For each task: its expert succeeds and, after each of its keyframes, the predicate of
 that phase holds; doing nothing fails; for tasks with a held object, dropping it right
@@ -23,6 +23,7 @@ FAMILY = {
     "LampOn-v1": "lamp_on",
     "CloseJar-v1": "close_jar",
     "OpenJar-v1": "open_jar",
+    "TurnTap-v1": "turn_tap",
 }
 #: what a camera must see, per task: env attribute -> an actor, articulation or list of them
 VISIBLE = {
@@ -31,6 +32,7 @@ VISIBLE = {
     "LampOn-v1": ("lamp",),
     "CloseJar-v1": ("jars", "lid"),
     "OpenJar-v1": ("jars", "lids"),
+    "TurnTap-v1": ("tap",),
 }
 #: the phases after which the held object is dropped, per task with a held object
 DROP_AFTER = {"CloseJar-v1": ("lift", "transfer"), "OpenJar-v1": ("lift",)}

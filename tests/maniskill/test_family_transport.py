@@ -81,7 +81,7 @@ def _run_expert(sim, name: str, seed: int):
     for i, kf in enumerate(ms.expert(sim)):
         assert kf.phase == phases[i], (i, kf.phase, phases)
         res = sim.step(kf.action)
-        assert res.status.value == "reached" or res.status.value == "timeout", (i, kf.phase, res.status)
+        assert res.status.value in ("reached", "timed_out"), (i, kf.phase, res.status)
         assert checks[i](env), f"{name} seed {seed}: phase {i} ({kf.phase}) predicate fails after its keyframe"
         done.append(kf.phase)
         success = res.success

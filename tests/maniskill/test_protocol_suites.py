@@ -38,7 +38,9 @@ def test_every_suite_task_is_in_the_library_and_runs_offline(library, suite):
         assert t.sim_task in library, f"{suite}: {t.name} -> {t.sim_task} is not in the task library"
         ms = library[t.sim_task]
         assert ms.unavailable is None, f"{t.sim_task}: {ms.unavailable}"
-        assert ms.expert is not None and ms.phase_checks is not None, t.sim_task
+        assert ms.expert is not None, t.sim_task
+        if suite != "smoke":  # the protocol tasks also carry the phase predicates the probe needs
+            assert ms.phase_checks is not None, t.sim_task
 
 
 def test_the_protocol_split_is_the_papers():

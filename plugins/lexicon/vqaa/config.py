@@ -32,6 +32,10 @@ class VQAAConfig:
     use_global_codebook: bool = True
     use_detail_codebook: bool = True
     nsvq_eps: float = 1e-12  # epsilon in the NSVQ noise scale
+    # LayerNorm (no affine) on u_g and U_d before quantization: fixes the feature scale so the
+    # encoder cannot outrun the codebook by inflating its outputs (not in the paper; see docs)
+    code_norm: bool = False
+    codebook_lr_mult: float = 1.0  # learning-rate multiplier of the codebooks
     # dead-code replacement (NSVQ reference: every ~1000 batches, threshold 0.01 uses per batch,
     # stopping well before the end); the period is CPU-sized
     replace_every: int = 200

@@ -86,6 +86,8 @@ class TrajectoryEncoder(nn.Module):
         ])
         self.norm = nn.LayerNorm(d)
         self.use_global, self.use_detail = cfg.use_global_codebook, cfg.use_detail_codebook
+        # optional fixed-scale code features (config.code_norm): LayerNorm without affine after P_g/P_d
+        self.code_norm = nn.LayerNorm(cfg.code_dim, elementwise_affine=False) if cfg.code_norm else nn.Identity()
         if self.use_global:
             self.P_g = nn.Linear(d, cfg.code_dim)
         if self.use_detail:
@@ -104,9 +106,9 @@ class TrajectoryEncoder(nn.Module):
         h_g = u_g = h_d = u_d = None
         if self.use_global:
             h_g = masked_mean(H, mask)
-            u_g = self.P_g(h_g)
+            u_g = self.code_norm(self.P_g(h_g))
         if self.use_detail:
             q = self.detail_queries[None].expand(x.shape[0], -1, -1)
             h_d = self.detail_norm(self.detail_attn(q, H, key_mask=mask))
-            u_d = self.P_d(h_d)
+            u_d = self.code_norm(self.P_d(h_d))
         return EncoderOutput(H=H, h_global=h_g, h_detail=h_d, u_global=u_g, u_detail=u_d)

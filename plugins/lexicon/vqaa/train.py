@@ -87,9 +87,12 @@ def build_optimizer(model: VQAA, cfg: VQAAConfig):
     books = {id(vq.codebook) for vq in (model.global_vq, model.detail_vq) if vq is not None}
     params = [p for p in model.parameters() if p.requires_grad]
     decay = [p for p in params if p.dim() >= 2 and id(p) not in books]
-    no_decay = [p for p in params if p.dim() < 2 or id(p) in books]
+    no_decay = [p for p in params if p.dim() < 2 and id(p) not in books]
+    codebooks = [p for p in params if id(p) in books]
     opt = torch.optim.AdamW([{"params": decay, "weight_decay": cfg.weight_decay},
-                             {"params": no_decay, "weight_decay": 0.0}], lr=cfg.lr)
+                             {"params": no_decay, "weight_decay": 0.0},
+                             {"params": codebooks, "weight_decay": 0.0, "lr": cfg.lr * cfg.codebook_lr_mult}],
+                            lr=cfg.lr)
     sched = torch.optim.lr_scheduler.LambdaLR(opt, lambda s: lr_factor(cfg, s))
     return opt, sched
 

@@ -138,16 +138,16 @@ def lid_press(env: Any, art: Any, spec: Any, obj: str, inset: float, clearance: 
 
 def front_grip_pose(env: Any, art: Any, spec: Any) -> sapien.Pose:
     """The grasp of a lid's front grip (:class:`LidSpec.grip`) from the front: the hand
-    horizontal, pointing away from the robot, its fingers closing on the grip's top and
-    bottom faces. Of the two closing signs, the reachable one nearer the wrist's current
+    horizontal, pointing away from the robot, its fingers closing on the grip's left and
+    right faces (along the hinge). Of the two closing signs, the reachable one nearer the wrist's current
     turn is used."""
     from ..tasks.parts_surface import lid_point
     from .common import first_reachable
 
-    c = lid_point(art, spec, spec.grip_center())
+    c = lid_point(art, spec, spec.grip_grasp_point())
     R = art.pose.sp.to_transformation_matrix()[:3, :3]
     approaching = R @ np.array([1.0, 0.0, 0.0])
-    poses = [env.agent.build_grasp_pose(approaching, s * (R @ np.array([0.0, 0.0, 1.0])), c) for s in (1.0, -1.0)]
+    poses = [env.agent.build_grasp_pose(approaching, s * (R @ np.array([0.0, 1.0, 0.0])), c) for s in (1.0, -1.0)]
     return first_reachable(env, poses)
 
 

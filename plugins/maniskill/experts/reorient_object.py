@@ -1,10 +1,11 @@
 """Scripted expert for ReorientObject-v1: grasp the lying block across its middle, lift
 it, turn it upright about the closing axis, carry it over the pad and stand it there.
 
-The quarter turn is the wrist-flex joint alone (as LiftPegUpright's expert does): with
-the block lying along x and the fingers closing across it, that tips the hand back
-toward the robot and stands the block up; the way forward needs the wrist past its
-limits.
+The quarter turn is a rotation of the hand in place about its closing axis, in the sense
+that leaves the fingers pointing away from the robot's base (the hand reaching forward,
+horizontal): from there the carry to the pad and the set-down are reachable, whereas
+the hand tipped back toward the robot cannot reach the pad. The block is then made
+exactly vertical by the transfer (closed loop, from its measured pose in the hand).
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import numpy as np
 import sapien
 
 from ..tasks.base import ExpertKeyframe
-from .common import keyframe, np_vec, pose_of, tcp_for_held, tcp_pose_at, unwrap
+from .common import keyframe, np_vec, pose_of, tcp_for_held, tcp_pose, unwrap
 from .parts_insertion import approach_grasp_lift
 
 #: Height of the TCP for the quarter turn (the block's half length swings below it).
@@ -25,16 +26,21 @@ CARRY = 0.04
 RELEASE_GAP = 0.004
 
 
-#: Index of the Panda's wrist-flex joint in the 9-dof qpos (0-based).
-WRIST_FLEX = 5
-
-
 def _turn(env: Any) -> sapien.Pose:
-    """The TCP pose with the wrist-flex joint turned a quarter turn (the hand tips back
-    toward the robot: a rotation about a fixed axis, which the screw planner follows)."""
-    qpos = np_vec(env.agent.robot.get_qpos()).copy()
-    qpos[WRIST_FLEX] -= np.pi / 2
-    return tcp_pose_at(env, qpos)
+    """The TCP turned a quarter turn in place about its closing (y) axis, the way that
+    points the fingers away from the robot's base (the hand reaches forward, horizontal)."""
+    tcp = tcp_pose(env)
+    base = np_vec(env.agent.robot.pose.p)
+    out = np.asarray(tcp.p) - base
+    out[2] = 0.0
+    out /= np.linalg.norm(out)
+    best, best_dot = None, -np.inf
+    for s in (1.0, -1.0):
+        cand = tcp * sapien.Pose(q=[np.cos(s * np.pi / 4), 0.0, np.sin(s * np.pi / 4), 0.0])
+        d = float(cand.to_transformation_matrix()[:3, 2] @ out)
+        if d > best_dot:
+            best, best_dot = cand, d
+    return best
 
 
 def expert(sim: Any) -> Iterator[ExpertKeyframe]:
@@ -61,7 +67,13 @@ def expert(sim: Any) -> Iterator[ExpertKeyframe]:
         else:
             ang = float(np.arctan2(n, float(a @ t)))
             corr = sapien.Pose(q=[np.cos(ang / 2), *(np.sin(ang / 2) * axis / n)])
-        return sapien.Pose([pad[0], pad[1], z], (corr * sapien.Pose(q=pose.q)).q)
+        # turned about the vertical with the arm, so the hand keeps pointing back at the
+        # robot's base over the pad as it did over the block's start
+        p0 = np.asarray(pose.p)
+        base = np_vec(env.agent.robot.pose.p)
+        turn = np.arctan2(pad[1] - base[1], pad[0] - base[0]) - np.arctan2(p0[1] - base[1], p0[0] - base[0])
+        spin = sapien.Pose(q=[np.cos(turn / 2), 0.0, 0.0, np.sin(turn / 2)])
+        return sapien.Pose([pad[0], pad[1], z], (spin * corr * sapien.Pose(q=pose.q)).q)
 
     command = tcp_for_held(env, env.block, block_at(half + CARRY))
     yield keyframe(command, False, "transfer", "block", ignore_collisions=True)

@@ -42,7 +42,7 @@ from .scene import LexiTableEnv
 @register_env("CloseBox-v1", max_episode_steps=200)
 class CloseBoxEnv(LexiTableEnv):
     SPEC = LidSpec(body=(0.07, 0.06, 0.035), hollow=True, lid_half=(0.085, 0.06, 0.005),
-                   grip=(0.0, 0.045, 0.0225, 0.004, -0.0175), friction=0.0, damping=0.3)
+                   grip=(0.0, 0.0225, 0.0225, 0.004, -0.0175), friction=0.0, damping=0.3)
     BOX_X = (-0.06, 0.02)
     #: |y| of the box's centre (its side is random): the open lid stays clear of the
     #: fingers of the robot's start pose, which hang over the table's centre line

@@ -2,9 +2,9 @@
 
 **Task Description**
 A wooden box stands closed on the table; its lid is hinged along the box's back top edge
-and has a flap hanging down in front. The Panda brings its hand, horizontal and pointing
-away from itself, in front of the flap, closes its fingers on the flap's top and bottom
-and turns the hand about the hinge line, so the lid swings up and back until it stands
+and has a small flap (a 4.5 cm wide tab) hanging down from the middle of its front edge.
+The Panda brings its hand, horizontal and pointing away from itself, in front of the
+flap, closes its fingers on the flap's sides and turns the hand about the hinge line, so the lid swings up and back until it stands
 past upright (RLBench's ``open_box``).
 
 **Randomizations**
@@ -34,7 +34,7 @@ from .scene import LexiTableEnv, link
 @register_env("OpenBox-v1", max_episode_steps=200)
 class OpenBoxEnv(LexiTableEnv):
     SPEC = LidSpec(body=(0.07, 0.06, 0.035), hollow=True, lid_half=(0.085, 0.06, 0.005),
-                   grip=(0.0, 0.045, 0.0225, 0.004, -0.0175), friction=0.0, damping=0.3)
+                   grip=(0.0, 0.0225, 0.0225, 0.004, -0.0175), friction=0.0, damping=0.3)
     X = (-0.06, 0.02)
     Y = (-0.1, 0.1)
     OPEN = 1.4

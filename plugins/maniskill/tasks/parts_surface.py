@@ -111,8 +111,10 @@ class LidSpec:
     ``grip`` = (standoff, half width, half height, half depth, dz) adds a plate in front of
     the lid's front edge, ``standoff`` ahead of it (on two posts when > 0), its centre
     ``dz`` above the lid's mid-plane: a box's front flap or a grill's handle, grasped from
-    the front with the fingers closing on its top and bottom (so it is >= 4 cm tall: the
-    Panda's fingers close on anything thinner only after the keyframe has ended).
+    the front with the fingers closing on its left and right faces (so it is >= 4 cm wide:
+    the Panda's fingers close on anything thinner only after the keyframe has ended; and
+    not on its top and bottom: the hand is 20 cm long along its closing axis and would
+    hit the table).
     """
 
     body: tuple[float, float, float] = (0.08, 0.1, 0.05)
@@ -137,6 +139,16 @@ class LidSpec:
     def lid_depth(self) -> float:
         """Distance from the hinge to the lid's front edge."""
         return 2 * self.lid_half[0]
+
+    def grip_grasp_point(self) -> np.ndarray | None:
+        """Where the fingers take the grip (lid coordinates): its centre, but at least 1.4 cm
+        below the lid plate, whose front edge the fingertips would otherwise touch."""
+        c = self.grip_center()
+        if c is None:
+            return None
+        c = c.copy()
+        c[2] = min(c[2], -0.014)
+        return c
 
     def grip_center(self) -> np.ndarray | None:
         """The grip plate's centre in lid coordinates (see :func:`lid_point`)."""

@@ -30,7 +30,7 @@ from ..experts.peg_insertion_side import expert
 from .base import MSTask, register_task
 
 #: Why the simulator refuses the task: its expert is below the library's 90% bar.
-UNAVAILABLE = ("scripted expert below the 90% bar (measured 35 of the first 46 of 50 seeds): the peg jams at "
+UNAVAILABLE = ("scripted expert below the 90% bar (measured 39/50 seeds): the peg jams at "
                "the hole's 3 mm clearance when the closed-loop alignment has not converged; see "
                "docs/maniskill-tasks.md")
 

@@ -8,10 +8,10 @@ vertical), carries it over a visible target pad and stands it on its end there.
 
 **Randomizations**
 - the block's centre is uniform in x [-0.1, 0.04], y [0.06, 0.16]; its long axis lies
-  horizontally, pointing away from the robot's base (radially) within +-0.1 rad of yaw:
-  the quarter turn is then the wrist-flex joint alone, whose axis is across the arm (as
-  in LiftPegUpright's expert); other yaws need a wrist reconfiguration that shakes the
-  block loose, so the yaw is not randomized further (a simplification)
+  horizontally, within +-0.5 rad of the direction away from the robot's base (the
+  quarter turn leaves the hand reaching forward, horizontal; a block lying across the
+  arm's direction would need the hand turned sideways, so its yaw is not randomized
+  further: a simplification)
 - the pad's centre is uniform in x [-0.04, 0.08], y [-0.16, -0.08]
 
 **Success Conditions**
@@ -46,7 +46,7 @@ class ReorientObjectEnv(LexiTableEnv):
     BLOCK_HALF = (0.02, 0.02, 0.05)  # the long axis is the block's local z
     BLOCK_MASS = 0.08
     PAD_HALF = 0.04
-    BLOCK_YAW = 0.1
+    BLOCK_YAW = 0.5
     ROBOT_BASE_X = -0.615
     BLOCK_XY = ((-0.1, 0.04), (0.06, 0.16))
     PAD_XY = ((-0.04, 0.08), (-0.16, -0.08))
