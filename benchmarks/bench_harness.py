@@ -94,6 +94,7 @@ def main() -> None:
         def shutdown(self):
             pass
 
+    bare_loop(worker, config)  # warm-up, untimed: simulators build their scenes lazily on first reset
     bare, harness = [], []
     with tempfile.TemporaryDirectory() as tmp:
         for r in range(args.rounds):

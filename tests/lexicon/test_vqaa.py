@@ -274,7 +274,7 @@ def test_codebooks_get_no_weight_decay_and_their_own_learning_rate():
     opt, _ = build_optimizer(model, cfg)
     books = {id(model.global_vq.codebook), id(model.detail_vq.codebook)}
     groups = [g for g in opt.param_groups if any(id(p) in books for p in g["params"])]
-    assert len(groups) == 1 and groups[0]["weight_decay"] == 0.0 and groups[0]["lr"] == 5.0 * cfg.lr
+    assert len(groups) == 1 and groups[0]["weight_decay"] == 0.0 and groups[0]["initial_lr"] == 5.0 * cfg.lr
     assert sum(len(g["params"]) for g in opt.param_groups) == len([p for p in model.parameters() if p.requires_grad])
 
 
