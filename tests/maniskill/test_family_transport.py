@@ -21,6 +21,7 @@ TASKS = {
     "PutKnifeOnChoppingBoard-v1": ("put_knife_on_chopping_board", "unseen", ("knife", "holder", "board")),
     "MeatOffGrill-v1": ("meat_off_grill", "seen", ("grill", "chicken", "steak", "plate")),
     "PickAndLift-v1": ("pick_and_lift", "extra", ("block", "distractors", "goal")),
+    "HangMugOnRack-v1": ("hang_mug_on_rack", "extra", ("mug", "rack")),
 }
 NAMES = list(TASKS)
 #: The seed of the fast expert test per task (0 unless said): StackBlocks' seed 0 asks for
@@ -37,6 +38,7 @@ HELD = {
     "PutKnifeOnChoppingBoard-v1": lambda env: env.knife,
     "MeatOffGrill-v1": lambda env: env.target(),
     "PickAndLift-v1": lambda env: env.block,
+    "HangMugOnRack-v1": lambda env: env.mug,
 }
 
 
@@ -129,6 +131,19 @@ def test_expert_succeeds_and_phase_predicates_hold(sim, name):
 @pytest.mark.parametrize("name", NAMES)
 def test_expert_succeeds_on_more_seeds(sim, name, k):
     _run_expert(sim, name, SLOW_SEEDS.get(name, (1, 2))[k])
+
+
+def test_the_hung_mug_stays_on_the_peg(sim):
+    """The hang is judged right after the release: the mug must still hang a moment later."""
+    ms, env = _reset(sim, "HangMugOnRack-v1", 0)
+    for kf in ms.expert(sim):
+        sim.step(kf.action)
+    assert env.hung()
+    for k in range(2):  # the open hand backs off along the peg; the mug keeps hanging
+        p = env.agent.tcp.pose.p[0].numpy().astype(np.float64) + np.array([0.03, 0.0, 0.0])
+        q = env.agent.tcp.pose.q[0].numpy().astype(np.float64)
+        sim.step(KeyframeAction(position=p, quaternion=q, gripper_open=True, ignore_collisions=True))
+    assert env.hung()
 
 
 @pytest.mark.parametrize("name", NAMES)

@@ -17,9 +17,9 @@ from .parts_transport import actor_yaw, closing_for_yaw, grasp_candidates, pick,
 BELOW_RIM = 0.04
 #: How far beyond the peg's tip the handle's opening is brought before sliding on.
 TIP_GAP = 0.04
-#: Where the opening's centre ends up under the peg's axis when released (its top bar
-#: then rests on the peg after a short drop).
-HANG_DROP = 0.01
+#: How far below the peg's axis the opening's centre is released (0: on the axis; its top bar
+#: then drops about 1.4 cm onto the peg).
+HANG_DROP = 0.0
 
 
 def grasp_center(env: Any) -> np.ndarray:
@@ -37,7 +37,7 @@ def hole_center(env: Any) -> np.ndarray:
 
 def tip_target(env: Any) -> np.ndarray:
     """The opening's centre just beyond the peg's tip, on its axis."""
-    return env.peg_root() + np.array([0.0, env.PEG_LENGTH + TIP_GAP, 0.0])
+    return env.peg_root() + np.array([env.PEG_LENGTH + TIP_GAP, 0.0, 0.0])
 
 
 def origin_for_hole(env: Any, hole: np.ndarray, yaw: float) -> np.ndarray:
@@ -52,21 +52,22 @@ def expert(sim: Any) -> Iterator[ExpertKeyframe]:
     closing = closing_for_yaw(actor_yaw(env.mug) + np.pi / 2)  # across the body, clear of the handle
     lift = env.PEG_HEIGHT - 0.55 * env.CUP_HEIGHT + 0.02
     yield from pick(env, "mug", grasp_center(env), grasp_candidates(closing, 2), lift=lift)
-    # the mug's y axis along the peg (world y), handle towards the peg: mug yaw 0
+    # the mug's y axis along the peg (world x), handle towards the peg (the rack's side)
     tcp = tcp_pose(env)
     cur = float(np.arctan2(*tcp.to_transformation_matrix()[:3, 1][[1, 0]]))
-    err = 0.0 - actor_yaw(env.mug)
+    yaw_t = -np.pi / 2 if env.peg_root()[1] > np_vec(env.mug.pose.p)[1] else np.pi / 2
+    err = (((yaw_t - actor_yaw(env.mug)) + np.pi) % (2 * np.pi)) - np.pi
     down = np.array([0.0, 0.0, -1.0])
     q = None
     for d in (0.0, 2 * np.pi, -2 * np.pi):
         cand = env.agent.build_grasp_pose(down, closing_for_yaw(cur + err + d), np.asarray(tcp.p)).q
-        if reachable(env, tcp_for_origin(env, env.mug, origin_for_hole(env, tip_target(env), 0.0), cand)):
+        if reachable(env, tcp_for_origin(env, env.mug, origin_for_hole(env, tip_target(env), yaw_t), cand)):
             q = cand
             break
     if q is None:
         q = env.agent.build_grasp_pose(down, closing_for_yaw(cur + err), np.asarray(tcp.p)).q
-    yield keyframe(tcp_for_origin(env, env.mug, origin_for_hole(env, tip_target(env), 0.0), q), False,
+    yield keyframe(tcp_for_origin(env, env.mug, origin_for_hole(env, tip_target(env), yaw_t), q), False,
                    "transfer", "mug", ignore_collisions=True)
-    on_peg = env.peg_root() + np.array([0.0, env.PEG_LENGTH / 2, -HANG_DROP])
-    yield keyframe(tcp_for_origin(env, env.mug, origin_for_hole(env, on_peg, 0.0)), True, "hang", "rack",
+    on_peg = env.peg_root() + np.array([env.PEG_LENGTH / 2, 0.0, -HANG_DROP])
+    yield keyframe(tcp_for_origin(env, env.mug, origin_for_hole(env, on_peg, yaw_t), q), True, "hang", "rack",
                    ignore_collisions=True)

@@ -16,8 +16,7 @@ import sapien
 
 from ..tasks.base import ExpertKeyframe
 from ..tasks.parts_insertion import wrap, yaw_of
-from .common import (back_off, corrected, keyframe, pose_of, reachable, tcp_for_held, tcp_pose, top_down_grasp,
-                     yaw_closing)
+from .common import (back_off, corrected, keyframe, pose_of, reachable, tcp_for_held, tcp_pose, top_down_grasp)
 
 
 #: Largest residual correction the insertion move applies (beyond it, none is applied).
@@ -111,4 +110,4 @@ def align_insert(env: Any, actor: Any, obj: str, target_obj: str, pre_p: np.ndar
 
 
 __all__ = ["align_insert", "approach_grasp_lift", "grasp_pose", "nearest_yaw", "object_target", "symmetric_yaws",
-           "yaw_closing", "yaw_rot"]
+           "yaw_rot"]

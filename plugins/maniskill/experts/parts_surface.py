@@ -25,6 +25,9 @@ PUSH_STANDOFF_GAP = 0.03
 PUSHER_HALF = 0.01
 #: Height of the hover pose above the pusher's descent point.
 PUSH_HOVER = 0.1
+#: How far below the closed lid's top the press aims: the arm settles a few millimetres
+#: short of a commanded pose, which near the hinge leaves the lid several degrees open.
+PRESS_DEPTH = 0.005
 #: How far the fingertips reach beyond the TCP along the approach axis (measured on the
 #: Panda's finger collision boxes).
 FINGERTIP = 0.0095
@@ -132,7 +135,7 @@ def lid_press(env: Any, art: Any, spec: Any, obj: str, inset: float, clearance: 
     yield keyframe(sapien.Pose(p + [0.0, 0.0, clearance + FINGERTIP], q), False, "approach", obj)
     hinge, _ = hinge_frame(art, spec)
     closed_top = hinge[2] + 2 * spec.lid_half[2]
-    yield keyframe(sapien.Pose([p[0], p[1], closed_top + FINGERTIP + 0.002], q), False, "flip-close", obj,
+    yield keyframe(sapien.Pose([p[0], p[1], closed_top + FINGERTIP - PRESS_DEPTH], q), False, "flip-close", obj,
                    ignore_collisions=True)
 
 
@@ -154,7 +157,13 @@ def front_grip_pose(env: Any, art: Any, spec: Any) -> sapien.Pose:
 def lid_flip_open(env: Any, art: Any, spec: Any, obj: str, angle: float,
                   pre: float = 0.05) -> Iterator[ExpertKeyframe]:
     """approach (in front of the grip) -> grasp (the grip) -> flip-open (the held hand
-    turned about the hinge to ``angle``: the screw planner follows the lid's arc)."""
+    turned about the hinge to ``angle``: the screw planner follows the lid's arc).
+
+    Not yet reliable (no task uses it): the horizontal hand the front grasp needs is past
+    the Panda's wrist-pitch limit from its start configuration, so the executor often
+    reaches the approach by RRT on an IK branch near the joint limits, from which the
+    screw motion along the arc fails (measured 5/6 on a first OpenBox prototype).
+    """
     from ..tasks.parts_surface import hinge_frame, lid_angle
     from .common import back_off
 

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 from typing import Any, Iterator
 
-import numpy as np
 
 from ..tasks.base import ExpertKeyframe
 from ..tasks.parts_insertion import yaw_of

@@ -15,7 +15,7 @@ import numpy as np
 import sapien
 
 from ..tasks.base import ExpertKeyframe
-from .common import back_off, keyframe, pose_of, tcp_pose, top_down_grasp, unwrap
+from .common import back_off, first_reachable, keyframe, pose_of, tcp_pose, top_down_grasp, unwrap
 from .open_drawer import open_drawer
 
 #: How far the drawer is pulled out (m; travel 0.18).
@@ -51,7 +51,9 @@ def expert(sim: Any) -> Iterator[ExpertKeyframe]:
     i = env.target
     yield from open_drawer(env, i, PULL_DISTANCE, release=True)
     grasp = block_grasp(env)
-    yield keyframe(back_off(grasp, PRE), True, "approach", "block")
+    pre = first_reachable(env, [back_off(grasp, PRE), back_off(grasp * sapien.Pose(q=[0.0, 0.0, 0.0, 1.0]), PRE)])
+    grasp = sapien.Pose(grasp.p, pre.q)  # grasp with the hand turned the way the approach ended up
+    yield keyframe(pre, True, "approach", "block")
     yield keyframe(grasp, False, "grasp", "block", ignore_collisions=True)
     lift_z = env.block_start_z + LIFT
     yield keyframe(_tcp_for_block_at(env, np.asarray(env.block.pose.sp.p)[:2].tolist() + [lift_z]), False,

@@ -26,21 +26,21 @@ CARRY = 0.04
 RELEASE_GAP = 0.004
 
 
-def _turn(env: Any) -> sapien.Pose:
-    """The TCP turned a quarter turn in place about its closing (y) axis, the way that
-    points the fingers away from the robot's base (the hand reaches forward, horizontal)."""
+def _turns(env: Any) -> list[sapien.Pose]:
+    """The TCP turned in place about its closing (y) axis by a quarter turn, the way that
+    leaves the fingers pointing away from the robot's base (the hand reaching
+    forward, horizontal)."""
     tcp = tcp_pose(env)
     base = np_vec(env.agent.robot.pose.p)
     out = np.asarray(tcp.p) - base
     out[2] = 0.0
     out /= np.linalg.norm(out)
-    best, best_dot = None, -np.inf
-    for s in (1.0, -1.0):
-        cand = tcp * sapien.Pose(q=[np.cos(s * np.pi / 4), 0.0, np.sin(s * np.pi / 4), 0.0])
-        d = float(cand.to_transformation_matrix()[:3, 2] @ out)
-        if d > best_dot:
-            best, best_dot = cand, d
-    return best
+
+    def turned(a: float) -> sapien.Pose:
+        return tcp * sapien.Pose(q=[np.cos(a / 2), 0.0, np.sin(a / 2), 0.0])
+
+    s = max((1.0, -1.0), key=lambda s: float(turned(s * np.pi / 2).to_transformation_matrix()[:3, 2] @ out))
+    return [turned(s * np.pi / 2)]
 
 
 def expert(sim: Any) -> Iterator[ExpertKeyframe]:
@@ -50,7 +50,10 @@ def expert(sim: Any) -> Iterator[ExpertKeyframe]:
     closing = R[:, 0]  # across the lying block (its long axis is its local z)
     lift_z = ROTATE_Z - 0.004
     yield from approach_grasp_lift(env, env.block, "block", env.grasp_point(), closing, lift_z=lift_z)
-    yield keyframe(_turn(env), False, "rotate", "block", ignore_collisions=True)
+    # one keyframe (measured: splitting it in two halves does not make the screw planner
+    # follow it, and fails more often)
+    for pose in _turns(env):
+        yield keyframe(pose, False, "rotate", "block", ignore_collisions=True)
     half = env.BLOCK_HALF[2]
     pad = env.pad_center()
 

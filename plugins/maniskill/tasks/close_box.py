@@ -7,7 +7,7 @@ and presses straight down: the lid turns about its horizontal hinge under the fi
 (which slide along its outer face toward the hinge) until it lies shut on the box
 (RLBench's ``close_box``).
 
-Deviation from RLBench: the lid starts 35-55 degrees open (RLBench's stands about upright);
+Deviation from RLBench: the lid starts 35-50 degrees open (RLBench's stands about upright);
 the hinge is a friction hinge (the lid's weight is compensated, see ``hold_lid``), so the
 lid stays where it is put. A lid past about 60 degrees could only be closed from
 behind it (pushing its inner face toward the robot), which puts the hand beyond the
@@ -17,7 +17,7 @@ Panda's comfortable reach and pointing back at its own base.
 - the box (14 x 12 x 7 cm, a 17 cm lid with a front flap): x uniform in [-0.06, 0.02],
   |y| in [0.15, 0.2] on a random side (yaw fixed: hinge at the back); off the centre line
   so that the open lid is clear of the robot's start pose
-- the lid's start angle: uniform in [35, 55] degrees
+- the lid's start angle: uniform in [35, 50] degrees
 
 **Success Conditions**
 - the lid's joint angle is below 0.12 rad (about 7 degrees)
@@ -47,11 +47,11 @@ class CloseBoxEnv(LexiTableEnv):
     #: |y| of the box's centre (its side is random): the open lid stays clear of the
     #: fingers of the robot's start pose, which hang over the table's centre line
     BOX_Y = (0.15, 0.2)
-    START_DEG = (35.0, 55.0)
+    START_DEG = (35.0, 50.0)
     CLOSED = 0.12
     #: where the expert presses: this far in front of the hinge
-    PRESS_INSET = 0.08
-    APPROACH_CLEARANCE = 0.03
+    PRESS_INSET = 0.07
+    APPROACH_CLEARANCE = 0.05
 
     def _load_objects(self, options):
         self.box = build_hinged_lid(self.scene, "box", self.SPEC)

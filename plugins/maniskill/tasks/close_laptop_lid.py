@@ -7,7 +7,7 @@ screen's back and presses straight down: the screen turns about the hinge under 
 fingertips until it lies shut on the base (RLBench's ``close_laptop_lid``; flip-close is
 the paper's own example for this task).
 
-Deviations from RLBench: the screen starts 40-60 degrees open (RLBench's laptop is open
+Deviations from RLBench: the screen starts 40-55 degrees open (RLBench's laptop is open
 about 100 degrees, which could only be closed by reaching behind the screen and pulling
 it toward the robot); the hinge holds its angle (the screen's weight is compensated,
 see ``hold_lid``); the laptop is a compact 14 x 14 cm one, off the table's centre line,
@@ -15,7 +15,7 @@ so the open screen is clear of the robot's start pose.
 
 **Randomizations**
 - the laptop's xy: x uniform in [-0.06, 0.02], |y| in [0.16, 0.21] on a random side
-- the screen's start angle: uniform in [40, 60] degrees
+- the screen's start angle: uniform in [40, 55] degrees
 
 **Success Conditions**
 - the screen's joint angle is below 0.12 rad (about 7 degrees)
@@ -43,10 +43,10 @@ class CloseLaptopLidEnv(LexiTableEnv):
                    damping=0.3, body_color="gray", lid_color="black")
     X = (-0.06, 0.02)
     Y = (0.16, 0.21)
-    START_DEG = (40.0, 60.0)
+    START_DEG = (40.0, 55.0)
     CLOSED = 0.12
     PRESS_INSET = 0.06
-    APPROACH_CLEARANCE = 0.03
+    APPROACH_CLEARANCE = 0.05
 
     def _load_objects(self, options):
         self.laptop = build_hinged_lid(self.scene, "laptop", self.SPEC)

@@ -8,8 +8,10 @@ height, brings the handle's opening in line with the peg just beyond its tip, sl
 handle onto the peg and lets go, so the mug hangs from the peg by its handle.
 
 **Randomizations**
-- the mug's xy position uniform in x [-0.1, 0.1], y [-0.2, -0.05], its yaw uniform
-- the rack's xy position uniform in x [-0.1, 0.05], y [0.0, 0.08] (the peg points +y)
+- which side (left or right) the rack stands on; the mug is on the other side
+- the rack's xy position uniform in x [-0.12, -0.02], |y| in [0.15, 0.22] (the peg
+  points away from the robot, +x)
+- the mug's xy position uniform in x [-0.1, 0.1], |y| in [0.05, 0.2], its yaw uniform
 
 **Success Conditions**
 - the mug is released, off the table (bottom above 3 cm) and its handle's opening is
@@ -41,7 +43,7 @@ class HangMugOnRackEnv(LexiTableEnv):
     PEG_HEIGHT = 0.2
     PEG_HALF = 0.005
     PEG_LENGTH = 0.12
-    STOPPER_HALF_Z = 0.011
+    STOPPER_HALF_Z = 0.008
 
     def _load_objects(self, options: dict) -> None:
         self.mug = set_friction(build_actor(self.scene, "mug", cup_shapes(self.CUP_RADIUS, self.CUP_HEIGHT,
@@ -51,25 +53,26 @@ class HangMugOnRackEnv(LexiTableEnv):
         self.rack = build_actor(self.scene, "mug_rack", [
             box((0.05, 0.05, 0.005), (0, 0, 0.005), "wood"),
             box((ph, ph, top / 2), (0, 0, top / 2), "wood"),
-            box((self.PEG_HALF, L / 2, self.PEG_HALF), (0, ph + L / 2, zp), "wood"),
-            box((self.PEG_HALF, 0.003, self.STOPPER_HALF_Z), (0, ph + L - 0.003, zp + self.STOPPER_HALF_Z - 0.005),
+            box((L / 2, self.PEG_HALF, self.PEG_HALF), (ph + L / 2, 0, zp), "wood"),
+            box((0.003, self.PEG_HALF, self.STOPPER_HALF_Z), (ph + L - 0.003, 0, zp + self.STOPPER_HALF_Z - 0.005),
                 "wood"),
         ], body_type="static")
 
     def _init_objects(self, rng: np.random.Generator) -> None:
-        set_pose(self.rack, [rng.uniform(-0.1, 0.05), rng.uniform(0.0, 0.08), 0.0])
-        set_pose(self.mug, [rng.uniform(-0.1, 0.1), rng.uniform(-0.2, -0.05), 0.0],
+        side = 1.0 if rng.uniform() < 0.5 else -1.0
+        set_pose(self.rack, [rng.uniform(-0.12, -0.02), side * rng.uniform(0.15, 0.22), 0.0])
+        set_pose(self.mug, [rng.uniform(-0.1, 0.1), -side * rng.uniform(0.05, 0.2), 0.0],
                  yaw_quat(rng.uniform(-np.pi, np.pi)))
 
     def peg_root(self) -> np.ndarray:
-        return p_of(self.rack) + np.array([0.0, self.POST_HALF, self.PEG_HEIGHT])
+        return p_of(self.rack) + np.array([self.POST_HALF, 0.0, self.PEG_HEIGHT])
 
     def hung(self) -> bool:
         h = hole_center(self)
         root = self.peg_root()
         d = h - root
-        return (not held(self, self.mug) and p_of(self.mug)[2] > 0.03 and np.hypot(d[0], d[2]) < 0.025
-                and 0.0 < d[1] < self.PEG_LENGTH - 0.006)
+        return (not held(self, self.mug) and p_of(self.mug)[2] > 0.03 and np.hypot(d[1], d[2]) < 0.025
+                and 0.0 < d[0] < self.PEG_LENGTH - 0.006)
 
     def _success(self) -> bool:
         return self.hung()

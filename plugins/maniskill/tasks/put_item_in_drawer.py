@@ -27,6 +27,7 @@ approach (drawer handle) -> grasp (drawer handle) -> pull (drawer; released at i
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import numpy as np
@@ -36,7 +37,7 @@ from mani_skill.utils.registration import register_env
 from ..experts.put_item_in_drawer import BLOCK_TARGET_X, LIFT, block_pre_grasp, expert
 from ..experts.open_drawer import pre_grasp_pose
 from .base import MSTask, register_task
-from .parts_containers import DRAWER_NAMES, DrawerCabinetEnv, in_frame, set_friction, tcp_near
+from .parts_containers import DRAWER_CABINET, DRAWER_NAMES, DrawerCabinetEnv, in_frame, set_friction, tcp_near
 from .scene import box, build_actor, set_pose, yaw_quat
 
 
@@ -52,6 +53,10 @@ class PutItemInDrawerEnv(DrawerCabinetEnv):
     #: [0.09, 0.11]): a top-down grasp above the cabinet's top (z ~ 0.26-0.31) is reachable
     #: only up to world x ~ 0.16.
     FRONT_X = (0.09, 0.11)
+    #: The drawer cabinet of open_drawer with stiffer drawer slides (joint friction 0.3
+    #: instead of 0.05): the hand lets go of the handle and moves off to the block, and
+    #: with light slides that motion could push the opened drawer back in.
+    CABINET = dataclasses.replace(DRAWER_CABINET, joint_friction=0.3)
     BLOCK_FRICTION = 1.5
     #: The drawer counts as opened (pull phase) when out by this much (m).
     OPEN_DISTANCE = 0.1
@@ -99,7 +104,6 @@ def _over_target(env) -> bool:
 
 
 def phase_checks(env: Any) -> list:
-    u = env.unwrapped
     return [
         lambda env: tcp_near(env.unwrapped, pre_grasp_pose(env.unwrapped)),
         lambda env: bool(env.unwrapped.agent.is_grasping(env.unwrapped.drawer_links[env.unwrapped.target])[0]),
@@ -110,7 +114,7 @@ def phase_checks(env: Any) -> list:
         >= env.unwrapped.block_start_z + 0.5 * LIFT,
         lambda env: _over_target(env.unwrapped),
         lambda env: env.unwrapped._success(),
-    ] if u is not None else []
+    ]
 
 
 TASK = register_task(MSTask(

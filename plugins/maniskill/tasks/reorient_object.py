@@ -21,7 +21,8 @@ vertical), carries it over a visible target pad and stands it on its end there.
 
 **Atomic-Action Sequence**
 approach (block) -> grasp (block) -> lift (block) -> rotate (block: a quarter turn, to
-upright) -> transfer (block, over the pad) -> place (pad: stood on its end, released)
+upright) -> transfer (block, over the pad, squared to vertical) -> place (pad: stood on
+its end, released)
 """
 
 from __future__ import annotations
@@ -44,7 +45,7 @@ class ReorientObjectEnv(LexiTableEnv):
     """A long block lying on its side and a target pad to stand it on."""
 
     BLOCK_HALF = (0.02, 0.02, 0.05)  # the long axis is the block's local z
-    BLOCK_MASS = 0.08
+    BLOCK_MASS = 0.04
     PAD_HALF = 0.04
     BLOCK_YAW = 0.5
     ROBOT_BASE_X = -0.615
@@ -54,7 +55,7 @@ class ReorientObjectEnv(LexiTableEnv):
     def _load_objects(self, options: dict):
         self.block = build_actor(self.scene, "block", [box(self.BLOCK_HALF, color="purple")],
                                  initial_pose=sapien.Pose([0, 0.1, 0.02], LYING))
-        parts.set_friction(self.block, 1.5)
+        parts.set_friction(self.block, 2.5)  # a firm hold through the quarter turn
         parts.set_mass(self.block, self.BLOCK_MASS)
         self.pad = build_marker(self.scene, "target_pad", box((self.PAD_HALF, self.PAD_HALF, 0.001), color="lime"),
                                 initial_pose=sapien.Pose([0.02, -0.12, 0.001]))
@@ -85,6 +86,11 @@ class ReorientObjectEnv(LexiTableEnv):
         t = parts.tilt_of(parts.pose1(self.block).q)
         return min(t, np.pi - t) < tol
 
+    def tilt_from_lying(self) -> float:
+        """How far (rad) the block's long axis has turned up out of the horizontal."""
+        t = parts.tilt_of(parts.pose1(self.block).q)
+        return abs(np.pi / 2 - t)
+
     def stood_on_pad(self) -> bool:
         p = parts.np1(self.block.pose.p)
         return (self.upright() and float(np.linalg.norm(p[:2] - self.pad_center()[:2])) < 0.03
@@ -101,7 +107,8 @@ def _phase_checks(env):
         parts.approached(block, lambda e: e.grasp_point(), dz=(0.02, 0.12)),
         parts.held(block),
         parts.lifted(block, lambda e: e.BLOCK_HALF[1], margin=0.08),
-        lambda e: parts.grasping(e, e.block) and e.upright(np.radians(15)),
+        # rotate: held and turned most of the way up (the transfer squares it exactly)
+        lambda e: parts.grasping(e, e.block) and e.tilt_from_lying() > np.radians(60),
         lambda e: carried(e) and e.upright(),
         parts.released_and(block, lambda e: e.stood_on_pad()),
     ]

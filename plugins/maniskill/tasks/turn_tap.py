@@ -33,7 +33,7 @@ from mani_skill.utils.registration import register_env
 from ..experts.turn_tap import expert, pregrasp_pose
 from .base import MSTask, register_task
 from .parts_mechanisms import moving_part, tcp_near
-from .scene import UPRIGHT, LexiTableEnv, LinkSpec, box, build_articulation, cylinder, joint, link, set_pose, yaw_quat
+from .scene import UPRIGHT, LexiTableEnv, LinkSpec, box, build_articulation, cylinder, link, set_pose, yaw_quat
 
 
 @register_env("TurnTap-v1", max_episode_steps=200)
