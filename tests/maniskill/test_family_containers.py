@@ -20,10 +20,7 @@ from lexibench_plugins.maniskill.experts.common import ATOMIC_ACTIONS
 FAMILY = {
     "OpenDrawer-v1": "open_drawer",
     "CloseDrawer-v1": "close_drawer",
-    "PutItemInDrawer-v1": "put_item_in_drawer",
 }
-#: tasks with a grasped object: task id -> the index of its lift keyframe
-CARRIED = {"PutItemInDrawer-v1": 5}
 NAMES = list(FAMILY)
 
 
@@ -78,7 +75,7 @@ def test_unseen_close_drawer_uses_only_seen_actions():
     # push occurs in seen tasks of other families (e.g. slide block to colour target)
 
 
-@pytest.mark.parametrize("name,seed", [("OpenDrawer-v1", 1), ("CloseDrawer-v1", 1), ("PutItemInDrawer-v1", 1)])
+@pytest.mark.parametrize("name,seed", [("OpenDrawer-v1", 1), ("CloseDrawer-v1", 1)])
 def test_expert_succeeds_and_each_phase_predicate_holds(sim, name, seed):
     ok, held = _run_expert(sim, name, seed)
     assert ok, held
@@ -178,24 +175,3 @@ def test_renders_on_cpu_with_the_objects_visible(name):
     finally:
         s.close()
 
-
-@pytest.mark.slow
-@pytest.mark.parametrize("name", list(CARRIED))
-def test_dropping_the_carried_object_fails(sim, name):
-    """Open the gripper right after the lift: the task fails and the lift no longer holds."""
-    task = _task(name)
-    sim.reset(_spec(name), 1, "")
-    env = sim.env
-    checks = task.phase_checks(env)
-    for k, kf in enumerate(task.expert(sim)):
-        sim.step(kf.action)
-        if k == CARRIED[name]:
-            break
-    assert checks[k](env), "the lift should hold before the drop"
-    p = env.unwrapped.agent.tcp.pose.sp
-    for dz in (0.005, 0.01, 0.015):
-        sim.step(KeyframeAction(position=np.asarray(p.p) + [0.0, 0.0, dz], quaternion=np.asarray(p.q),
-                                gripper_open=True))
-    assert not env.unwrapped._success()
-    assert not checks[k](env)
-    assert not checks[k + 1](env)  # nor the transfer

@@ -6,13 +6,16 @@ table, each holding a bulb (a white glass sphere on a silver cylindrical base th
 in the holder). A lamp socket (a grey hollow tube on a dark square base) stands apart.
 The Panda grasps the bulb of the named holder by its glass sphere from above, lifts it
 out, carries it over the socket, lowers its base into the socket until it sits on the
-socket's floor, and screws it in by turning its wrist clockwise while holding it.
+socket's floor (pressing it down a few millimetres), and screws it in by turning its wrist clockwise while holding it.
 
 Simplification (documented, as the brief allows, modelled as ``close_jar`` models
 twisting): the socket has no thread. "Screwing in" is the bulb seated in the socket
 (its base inside the tube, resting on the floor) plus a clockwise turn (seen from
 above) of at least ``MIN_TWIST`` while it stays seated; the tube keeps the base centred
-while it turns. The bulb's sphere carries a black stripe so its turn is visible.
+while it turns. The bulb's sphere carries a black stripe so its turn is visible, and a
+collision-only grip band (an upright cylinder of the sphere's radius, 2 cm high) around
+its equator, so the flat finger pads hold it without it pivoting (on the bare sphere it
+tilted 10-15 degrees in about one grasp in six and jammed on the socket's wall).
 
 **Randomizations**
 - the two holders' colours: two distinct colours of ``PALETTE``; which holder's bulb is
@@ -43,7 +46,7 @@ from ..experts.light_bulb_in import expert, pregrasp_pose
 from .base import MSTask, register_task
 from .close_jar import _spread
 from .parts_mechanisms import TwistTracker, set_color, set_friction, tcp_near, tube_shapes
-from .parts_mechanisms2 import bulb_shapes
+from .parts_mechanisms2 import bulb_bottom_offset, bulb_shapes
 from .scene import LexiTableEnv, box, build_actor, set_pose, yaw_quat
 
 
@@ -161,12 +164,6 @@ class LightBulbInEnv(LexiTableEnv):
         dxy, dz = self.bulb_offset()
         return (f"dxy={dxy:.4f} dz={dz:.4f} tilt={np.degrees(self.bulb_tilt()):.1f} "
                 f"twist={np.degrees(self.twisted()):.1f} held={self.bulb_held()}")
-
-
-def bulb_bottom_offset(sphere_radius: float, base_half: float) -> float:
-    from .parts_mechanisms2 import BULB_OVERLAP
-
-    return sphere_radius + 2 * base_half - BULB_OVERLAP
 
 
 #: How high the held bulb's base must be above its holder's rim for the lift to count.
