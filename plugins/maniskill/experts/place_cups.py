@@ -16,6 +16,9 @@ from .common import keyframe, np_vec, pose_of, reachable, tcp_pose, unwrap
 from .hang_mug_on_rack import BELOW_RIM, HANG_DROP, TIP_GAP, hole_local, origin_for_hole
 from .parts_transport import actor_yaw, closing_for_yaw, grasp_candidates, pick, retreat, tcp_for_origin
 
+#: The least height (metres) the cup's bottom is lifted to before the transfer.
+MIN_LIFT = 0.15
+
 
 def grasp_center(env: Any, cup: Any) -> np.ndarray:
     return np_vec(cup.pose.p) + np.array([0.0, 0.0, env.CUP_HEIGHT - BELOW_RIM])
@@ -40,7 +43,8 @@ def hang_one(env: Any, k: int) -> Iterator[ExpertKeyframe]:
     """approach -> grasp -> lift -> transfer -> hang for cup ``k`` onto peg ``k``."""
     cup = env.cups[k]
     closing = closing_for_yaw(actor_yaw(cup) + np.pi / 2)  # across the body, clear of the handle
-    lift = env.PEG_HEIGHTS[k] - 0.55 * env.CUP_HEIGHT + 0.02
+    # at least high enough that the carried cup clears the cups still on the table
+    lift = max(env.PEG_HEIGHTS[k] - 0.55 * env.CUP_HEIGHT + 0.02, MIN_LIFT)
     yield from pick(env, "cup", grasp_center(env, cup), grasp_candidates(closing, 2), lift=lift)
     tcp = tcp_pose(env)
     cur = float(np.arctan2(*tcp.to_transformation_matrix()[:3, 1][[1, 0]]))

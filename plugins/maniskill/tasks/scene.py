@@ -83,7 +83,7 @@ def sphere(radius: float, p: Sequence[float] = (0, 0, 0), color="gray", **kw) ->
 UPRIGHT = (float(np.cos(np.pi / 4)), 0.0, float(-np.sin(np.pi / 4)), 0.0)
 
 
-def _add_shapes(scene, builder, shapes: Sequence[Shape]) -> None:
+def _add_shapes(scene, builder, shapes: Sequence[Shape], density: float = 1000.0) -> None:
     for s in shapes:
         material = None
         if s.friction is not None:
@@ -91,19 +91,20 @@ def _add_shapes(scene, builder, shapes: Sequence[Shape]) -> None:
             material = sapien.physx.PhysxMaterial(s.friction, s.friction, 0.0)
         if s.kind == "box":
             if s.collision:
-                builder.add_box_collision(pose=s.pose, half_size=s.size, material=material)
+                builder.add_box_collision(pose=s.pose, half_size=s.size, material=material, density=density)
             if s.visual:
                 builder.add_box_visual(pose=s.pose, half_size=s.size,
                                        material=sapien.render.RenderMaterial(base_color=rgba(s.color)))
         elif s.kind == "cylinder":
             if s.collision:
-                builder.add_cylinder_collision(pose=s.pose, radius=s.size[0], half_length=s.size[1], material=material)
+                builder.add_cylinder_collision(pose=s.pose, radius=s.size[0], half_length=s.size[1], material=material,
+                                               density=density)
             if s.visual:
                 builder.add_cylinder_visual(pose=s.pose, radius=s.size[0], half_length=s.size[1],
                                             material=sapien.render.RenderMaterial(base_color=rgba(s.color)))
         elif s.kind == "sphere":
             if s.collision:
-                builder.add_sphere_collision(pose=s.pose, radius=s.size[0], material=material)
+                builder.add_sphere_collision(pose=s.pose, radius=s.size[0], material=material, density=density)
             if s.visual:
                 builder.add_sphere_visual(pose=s.pose, radius=s.size[0],
                                           material=sapien.render.RenderMaterial(base_color=rgba(s.color)))
@@ -115,9 +116,8 @@ def build_actor(scene, name: str, shapes: Sequence[Shape], body_type: str = "dyn
                 initial_pose: sapien.Pose | None = None, density: float | None = None):
     """An actor made of primitives. ``body_type``: dynamic, static or kinematic."""
     builder = scene.create_actor_builder()
-    _add_shapes(scene, builder, shapes)
-    if density is not None and body_type == "dynamic":
-        builder._mass_density = density  # noqa: SLF001 - ActorBuilder keeps density per builder
+    # density is per collision shape in SAPIEN (kg/m^3; its default is 1000, water)
+    _add_shapes(scene, builder, shapes, 1000.0 if density is None else density)
     builder.initial_pose = initial_pose or sapien.Pose()
     if body_type == "static":
         return builder.build_static(name=name)
