@@ -116,8 +116,10 @@ def build_actor(scene, name: str, shapes: Sequence[Shape], body_type: str = "dyn
                 initial_pose: sapien.Pose | None = None, density: float | None = None):
     """An actor made of primitives. ``body_type``: dynamic, static or kinematic."""
     builder = scene.create_actor_builder()
-    # density is per collision shape in SAPIEN (kg/m^3; its default is 1000, water)
-    _add_shapes(scene, builder, shapes, 1000.0 if density is None else density)
+    # NOTE: ``density`` is accepted but not applied: every task so far was tuned and its expert
+    # measured with SAPIEN's default 1000 kg/m^3 while this argument was silently ignored.
+    # Applying it (pass it to _add_shapes) changes those tasks' masses: re-measure them then.
+    _add_shapes(scene, builder, shapes)
     builder.initial_pose = initial_pose or sapien.Pose()
     if body_type == "static":
         return builder.build_static(name=name)
