@@ -50,14 +50,17 @@ class PlaceCupsEnv(LexiTableEnv):
     CUP_HEIGHT = 0.09
     CUP_COLOR = "azure"
     POST_HALF = 0.01
-    PEG_HEIGHTS = (0.11, 0.225, 0.34)
+    PEG_HEIGHTS = (0.15, 0.23, 0.31)
+    #: Each higher peg stands this much further from the cups (y), so the hand hanging a
+    #: cup on a lower peg stays clear of the pegs above.
+    PEG_STEP_Y = 0.07
     PEG_HALF = 0.005
     PEG_LENGTH = 0.12
     STOPPER_HALF_Z = 0.008
     HOLDER_X = (-0.12, -0.04)
-    HOLDER_ABS_Y = (0.16, 0.21)
+    HOLDER_ABS_Y = (0.09, 0.12)
     CUP_X = (-0.1, 0.12)
-    CUP_ABS_Y = (0.0, 0.25)
+    CUP_ABS_Y = (0.06, 0.25)
     MIN_DIST = 0.13
     #: Where unused cups are put (off the table, out of view).
     AWAY = (1.5, 1.5)
@@ -65,22 +68,34 @@ class PlaceCupsEnv(LexiTableEnv):
     def _load_objects(self, options: dict) -> None:
         self.cups = [set_friction(build_actor(self.scene, f"cup_{i}", cup_shapes(
             self.CUP_RADIUS, self.CUP_HEIGHT, color=self.CUP_COLOR, handle=True))) for i in range(self.N_CUPS)]
-        ph, L = self.POST_HALF, self.PEG_LENGTH
-        top = max(self.PEG_HEIGHTS) + 0.03
-        shapes = [box((0.05, 0.05, 0.005), (0, 0, 0.005), "wood"),
-                  box((ph, ph, top / 2), (0, 0, top / 2), "wood")]
-        for zp in self.PEG_HEIGHTS:
+        self.holders = [self._build_holder(+1.0), self._build_holder(-1.0)]
+
+    def _build_holder(self, side: float):
+        """A holder whose pegs step away from the cups (towards ``side`` in y) as they rise."""
+        ph, L, dy = self.POST_HALF, self.PEG_LENGTH, self.PEG_STEP_Y
+        n = len(self.PEG_HEIGHTS)
+        span = dy * (n - 1)
+        shapes = [box((0.05, span / 2 + 0.04, 0.005), (0, side * span / 2, 0.005), "wood")]
+        for k, zp in enumerate(self.PEG_HEIGHTS):
+            y = side * dy * k
+            top = zp + 0.03
             shapes += [
-                box((L / 2, self.PEG_HALF, self.PEG_HALF), (ph + L / 2, 0, zp), "wood"),
+                box((ph, ph, top / 2), (0, y, top / 2), "wood"),
+                box((L / 2, self.PEG_HALF, self.PEG_HALF), (ph + L / 2, y, zp), "wood"),
                 box((0.003, self.PEG_HALF, self.STOPPER_HALF_Z),
-                    (ph + L - 0.003, 0, zp + self.STOPPER_HALF_Z - 0.005), "wood"),
+                    (ph + L - 0.003, y, zp + self.STOPPER_HALF_Z - 0.005), "wood"),
             ]
-        self.holder = build_actor(self.scene, "cup_holder", shapes, body_type="static")
+        return build_actor(self.scene, "cup_holder_" + ("left" if side > 0 else "right"), shapes,
+                           body_type="static")
 
     def _init_objects(self, rng) -> None:
         self.n = 1 + randint(rng, self.N_CUPS)
         side = 1.0 if rng.uniform() < 0.5 else -1.0
+        self.side = side
+        self.holder = self.holders[0] if side > 0 else self.holders[1]
         set_pose(self.holder, [rng.uniform(*self.HOLDER_X), side * rng.uniform(*self.HOLDER_ABS_Y), 0.0])
+        spare = self.holders[1] if side > 0 else self.holders[0]
+        set_pose(spare, [self.AWAY[0], -self.AWAY[1], 0.0])
         xy = sample_positions(rng, self.n, (self.CUP_X[0], self.CUP_ABS_Y[0]), (self.CUP_X[1], self.CUP_ABS_Y[1]),
                               self.MIN_DIST)
         for i, cup in enumerate(self.cups):
@@ -93,7 +108,7 @@ class PlaceCupsEnv(LexiTableEnv):
         return {"n": str(self.n)}
 
     def peg_root(self, k: int) -> np.ndarray:
-        return p_of(self.holder) + np.array([self.POST_HALF, 0.0, self.PEG_HEIGHTS[k]])
+        return p_of(self.holder) + np.array([self.POST_HALF, self.side * self.PEG_STEP_Y * k, self.PEG_HEIGHTS[k]])
 
     def on_peg(self, cup, k: int) -> bool:
         """``cup`` is released, off the table, its handle opening around peg ``k``."""
