@@ -153,7 +153,11 @@ def test_doing_nothing_fails(sim, name):
 def test_dropping_the_object_fails_its_phase(sim, name):
     task = _task(name)
     for phase in DROP_AFTER:
-        success, done, env = _run_expert(sim, name, 0, stop_after=phase)
+        # an RRT-dependent expert may miss a phase on one seed: take the first of three that reaches it
+        for seed in (0, 1, 2) if name in RRT_DEPENDENT else (0,):
+            success, done, env = _run_expert(sim, name, seed, stop_after=phase)
+            if all(ok for _, ok in done):
+                break
         assert not success and done[-1] == (phase, True), done
         dropped_success = _hold(sim, gripper_open=True, n=2)  # open the gripper where it is
         checks = task.phase_checks(env)
