@@ -2,19 +2,22 @@
 
 **Task Description**
 One to three handled cups (hollow cups of twelve box walls with a rectangular handle
-loop, as hang_mug_on_rack's mug) stand on the table; a cup holder (a post on a base plate
-with three horizontal pegs, one above the other, each ending in a small stopper) stands
-beside them. The Panda hangs each cup on a free peg by its handle: per cup it grasps the
-cup around its body from above, lifts it to the peg's height, brings the handle's opening
-in line with the peg just beyond its tip, slides it on and lets go.
+loop, as hang_mug_on_rack's mug) stand on the table; a cup holder (a base plate with
+three posts in a row, each with one horizontal peg ending in a small stopper, the pegs
+rising in a staircase away from the cups) stands beside them. The Panda hangs each cup
+on a free peg by its handle: per cup it grasps the cup around its body from above, lifts
+it to the peg's height, brings the handle's opening in line with the peg just beyond its
+tip, slides it on and lets go.
 
 **Randomizations**
 - how many cups (1, 2 or 3; the instruction names the number); unused cups are put away
   off the table, out of the cameras' view
 - which side (left or right) the holder stands on; the cups are on the other side
-- the holder's xy position uniform in x [-0.12, -0.04], |y| in [0.16, 0.21] (the pegs
-  point away from the robot, +x, at heights 0.11, 0.225 and 0.34 m)
-- the cups' xy positions uniform in x [-0.1, 0.12], |y| in [0.0, 0.25] on their side,
+- the holder's xy position uniform in x [-0.12, -0.04], |y| of its lowest peg in
+  [0.09, 0.12] (the pegs point away from the robot, +x, at heights 0.15, 0.23 and
+  0.31 m, each 7 cm further from the cups than the one below; the holder is mirrored
+  for the other side, the unused mirror image is put away off the table)
+- the cups' xy positions uniform in x [-0.1, 0.12], |y| in [0.06, 0.25] on their side,
   at least 13 cm apart, each cup's yaw uniform
 
 **Success Conditions**
@@ -24,8 +27,9 @@ in line with the peg just beyond its tip, slides it on and lets go.
 
 **Atomic-Action Sequence**
 approach (cup) -> grasp (cup) -> lift (cup) -> transfer (cup, beside a peg tip) ->
-hang (cup holder), then for each further cup approach (the open hand rising off the
-hung cup) -> approach -> grasp -> lift -> transfer -> hang
+hang (cup holder), the pegs filled from the lowest up, then for each further cup
+approach (the open hand rising off the hung cup) -> approach -> grasp -> lift ->
+transfer -> hang
 """
 
 from __future__ import annotations
