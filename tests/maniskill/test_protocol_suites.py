@@ -14,7 +14,7 @@ def library():
     return TASKS
 
 
-def _phases(ms_task, seeds=range(4)):
+def _phases(ms_task, seeds=range(40)):
     """Every atomic action the task's expert uses; variation-dependent phases over a few seeds."""
     if not callable(ms_task.phases):
         return set(ms_task.phases)

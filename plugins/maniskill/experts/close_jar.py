@@ -53,7 +53,7 @@ def pick_lid(env: Any, turn: float) -> Iterator[ExpertKeyframe]:
 
 
 def expert(sim: Any) -> Iterator[ExpertKeyframe]:
-    """approach -> grasp -> lift -> transfer -> place -> revolve-in."""
+    """approach -> grasp -> lift -> transfer -> place -> rotate."""
     env = unwrap(sim)
     yield from pick_lid(env, TWIST)
     lid_z = float(np_vec(env.lid.pose.p)[2])
@@ -64,4 +64,4 @@ def expert(sim: Any) -> Iterator[ExpertKeyframe]:
                    ignore_collisions=True)
     yield keyframe(tcp_for_held(env, env.lid, lid_target(env, jar, SEAT_GAP)), False, "place", "jar",
                    ignore_collisions=True)
-    yield keyframe(wrist_turned(env, TWIST), False, "revolve-in", "lid", ignore_collisions=True)
+    yield keyframe(wrist_turned(env, TWIST), False, "rotate", "lid", ignore_collisions=True)

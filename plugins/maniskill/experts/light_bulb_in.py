@@ -45,7 +45,7 @@ def bulb_target(env: Any, dz: float) -> sapien.Pose:
 
 
 def expert(sim: Any) -> Iterator[ExpertKeyframe]:
-    """approach -> grasp -> lift -> transfer -> insert -> revolve-in."""
+    """approach -> grasp -> lift -> transfer -> insert -> rotate."""
     env = unwrap(sim)
     grasp = grasp_for_turn(env, np_vec(env.bulb.pose.p), TWIST)
     yield keyframe(back_off(grasp, PRE), True, "approach", "bulb")
@@ -57,4 +57,4 @@ def expert(sim: Any) -> Iterator[ExpertKeyframe]:
                    ignore_collisions=True)
     yield keyframe(tcp_for_held(env, env.bulb, bulb_target(env, SEAT_GAP)), False, "insert", "socket",
                    ignore_collisions=True)
-    yield keyframe(wrist_turned(env, TWIST), False, "revolve-in", "bulb", ignore_collisions=True)
+    yield keyframe(wrist_turned(env, TWIST), False, "rotate", "bulb", ignore_collisions=True)

@@ -14,8 +14,8 @@ LIFT = 0.08
 
 
 def expert(sim: Any) -> Iterator[ExpertKeyframe]:
-    """approach -> grasp -> revolve-out -> lift."""
+    """approach -> grasp -> rotate -> lift."""
     env = unwrap(sim)
     yield from pick_lid(env, -TWIST)
-    yield keyframe(wrist_turned(env, -TWIST), False, "revolve-out", "lid", ignore_collisions=True)
+    yield keyframe(wrist_turned(env, -TWIST), False, "rotate", "lid", ignore_collisions=True)
     yield keyframe(above(env.agent.tcp.pose.sp, LIFT), False, "lift", "lid", ignore_collisions=True)

@@ -24,7 +24,7 @@ closed" is modelled as the lid seated on the jar plus a clockwise turn of at lea
 
 **Atomic-Action Sequence**
 approach (lid) -> grasp (lid) -> lift (lid) -> transfer (lid, over the jar) ->
-place (lid, seated on the jar, still held) -> revolve-in (lid, the twist)
+place (lid, seated on the jar, still held) -> rotate (lid, the twist)
 """
 
 from __future__ import annotations
@@ -208,7 +208,7 @@ TASK = register_task(MSTask(
         "close the {color} jar with the lid",
     ),
     expert=expert,
-    phases=("approach", "grasp", "lift", "transfer", "place", "revolve-in"),
+    phases=("approach", "grasp", "lift", "transfer", "place", "rotate"),
     phase_objects=("lid", "lid", "lid", "lid", "jar", "lid"),
     phase_checks=phase_checks,
 ))

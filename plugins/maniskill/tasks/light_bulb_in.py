@@ -30,7 +30,7 @@ tilted 10-15 degrees in about one grasp in six and jammed on the socket's wall).
 
 **Atomic-Action Sequence**
 approach (bulb) -> grasp (bulb) -> lift (bulb, out of its holder) -> transfer (bulb,
-over the socket) -> insert (bulb, its base into the socket, still held) -> revolve-in
+over the socket) -> insert (bulb, its base into the socket, still held) -> rotate
 (bulb, the screwing turn)
 """
 
@@ -201,7 +201,7 @@ TASK = register_task(MSTask(
         "screw the bulb from the {color} stand into the socket",
     ),
     expert=expert,
-    phases=("approach", "grasp", "lift", "transfer", "insert", "revolve-in"),
+    phases=("approach", "grasp", "lift", "transfer", "insert", "rotate"),
     phase_objects=("bulb", "bulb", "bulb", "bulb", "socket", "bulb"),
     phase_checks=phase_checks,
 ))

@@ -22,7 +22,7 @@ lid counts as off once it is lifted clear of the rim after that turn.
   seated height
 
 **Atomic-Action Sequence**
-approach (lid) -> grasp (lid) -> revolve-out (lid, the twist) -> lift (lid, off the jar)
+approach (lid) -> grasp (lid) -> rotate (lid, the twist) -> lift (lid, off the jar)
 """
 
 from __future__ import annotations
@@ -97,7 +97,7 @@ TASK = register_task(MSTask(
         "take the lid off the {color} jar",
     ),
     expert=expert,
-    phases=("approach", "grasp", "revolve-out", "lift"),
+    phases=("approach", "grasp", "rotate", "lift"),
     phase_objects=("lid", "lid", "lid", "lid"),
     phase_checks=phase_checks,
 ))
