@@ -53,6 +53,21 @@ def _tasks(ctx, param, value: str | None):
     return tuple(t.strip() for t in value.split(",") if t.strip())
 
 
+def ensure_group(cli: click.Group, name: str, help_text: str) -> click.Group:
+    """The subgroup ``name`` of ``cli``, created if no plugin attached it yet.
+
+    Plugins share groups such as ``train`` (``train codebook``, ``train policy``,
+    ``train adapter``) and ``dataset``: each calls this and adds its own subcommands, in
+    whatever order pluggy runs their ``register_commands``.
+    """
+    existing = cli.commands.get(name)
+    if isinstance(existing, click.Group):
+        return existing
+    group = click.Group(name=name, help=help_text)
+    cli.add_command(group)
+    return group
+
+
 class LexibenchGroup(click.Group):
     """Adds the commands plugins register, loading plugins only when an unknown command is asked for."""
 

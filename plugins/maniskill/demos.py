@@ -18,8 +18,9 @@ Files, in ManiSkill's trajectory style (one pair per task, named after the suite
     - ``phases`` / ``objects`` / ``statuses`` (K,) strings: atomic-action label, the
       object it acts on, the execution status
     - ``actions/{position, quaternion, gripper_open, ignore_collisions}`` (K, ...)
-    - ``obs/<camera>/{rgb, depth}`` (K+1, ...): the observation at reset and after each
-      keyframe (what a keyframe policy sees)
+    - ``obs/<camera>/{rgb, depth, segmentation, intrinsic, extrinsic}`` (K+1, ...): the
+      observation at reset and after each keyframe (what a keyframe policy sees)
+    - ``proprio/<field>`` (K+1, ...): the proprioception of those observations
     - attributes: task, sim_task, env_seed, instruction, variation, success
 
 ``<task>.json``
@@ -43,6 +44,10 @@ from typing import Any, Iterable, Sequence
 
 import numpy as np
 
+#: Per-camera arrays kept from each keyframe observation (camera parameters included, so a
+#: fused point cloud can be rebuilt with ``observations.fused_point_cloud``).
+OBS_KINDS = ("rgb", "depth", "segmentation", "intrinsic", "extrinsic")
+
 #: Collection gives up on a task after this many attempts per requested demo.
 DEFAULT_ATTEMPTS_PER_DEMO = 3
 
@@ -64,6 +69,8 @@ class Demo:
     statuses: list[str]
     actions: dict[str, np.ndarray]
     observations: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
+    #: proprioception at reset and after each keyframe ((K+1, ...) per field), as policies see it
+    proprio: dict[str, np.ndarray] = field(default_factory=dict)
 
     @property
     def num_steps(self) -> int:
@@ -121,18 +128,22 @@ def demo_from_episode(ep: Any, task: Any, variation: int) -> Demo:
         "ignore_collisions": np.array([a.ignore_collisions for a in acts], dtype=bool),
     }
     observations: dict[str, dict[str, np.ndarray]] = {}
+    proprio: dict[str, np.ndarray] = {}
     obs_list = [o for o in ep.observations if o is not None]
     if obs_list:
         for cam in obs_list[0].cameras:
             observations[cam] = {}
-            for kind in ("rgb", "depth"):
+            for kind in OBS_KINDS:
                 if kind in obs_list[0].cameras[cam]:
                     observations[cam][kind] = np.stack([np.asarray(o.cameras[cam][kind]) for o in obs_list])
+        for key, value in obs_list[0].proprio.items():
+            if isinstance(value, (bool, int, float, np.ndarray, np.generic)):
+                proprio[key] = np.stack([np.asarray(o.proprio[key]) for o in obs_list])
     return Demo(
         task=task.name, sim_task=task.sim_task, env_seed=int(ep.env_seed), instruction=ep.instruction,
         variation=int(variation), success=bool(ep.success), state=state, keyframe_ends=ends,
         phases=[kf.phase for kf in ep.keyframes], objects=[kf.object for kf in ep.keyframes],
-        statuses=ep.statuses, actions=actions, observations=observations,
+        statuses=ep.statuses, actions=actions, observations=observations, proprio=proprio,
     )
 
 
@@ -170,6 +181,9 @@ def write_demos(h5_path: str | Path, demos: Sequence[Demo], env_info: dict[str, 
                 cg = og.create_group(cam)
                 for kind, arr in kinds.items():
                     cg.create_dataset(kind, data=np.asarray(arr), compression="gzip")
+            pg = g.create_group("proprio")
+            for name, arr in d.proprio.items():
+                pg.create_dataset(name, data=np.asarray(arr))
             episodes.append({
                 "episode_id": i, "traj": f"traj_{i}", "task": d.task, "sim_task": d.sim_task,
                 "episode_seed": int(d.env_seed), "env_seed": int(d.env_seed), "instruction": d.instruction,
@@ -213,6 +227,7 @@ def load_demos(path: str | Path) -> list[Demo]:
                 phases=_str_list(g["phases"]), objects=_str_list(g["objects"]), statuses=_str_list(g["statuses"]),
                 actions={k: g["actions"][k][()] for k in g["actions"]},
                 observations={cam: {kind: g["obs"][cam][kind][()] for kind in g["obs"][cam]} for cam in g["obs"]},
+                proprio={k: g["proprio"][k][()] for k in g["proprio"]} if "proprio" in g else {},
             ))
     return demos
 
@@ -286,12 +301,12 @@ def collect_task(sim: Any, suite_name: str, task: Any, per_task: int, out_dir: P
 
 def _collect_worker(args: tuple) -> list[TaskCollection]:
     """Worker entry point: build the suite's simulator once, collect the given tasks."""
-    suite_path, task_names, per_task, out_dir, max_attempts, observations = args
+    suite_path, task_names, per_task, out_dir, max_attempts, observations, sim_options = args
     from lexibench.plugins import get_registry
     from lexibench.suite import resolve_suite
 
     suite = resolve_suite(suite_path)
-    sim = get_registry().build("simulator", suite.simulator, **suite.simulator_options)
+    sim = get_registry().build("simulator", suite.simulator, **{**suite.simulator_options, **(sim_options or {})})
     out = []
     try:
         for name in task_names:
@@ -308,8 +323,11 @@ def _collect_worker(args: tuple) -> list[TaskCollection]:
 
 def collect(suite_name: str, per_task: int, out_dir: str | Path, workers: int = 1,
             tasks: Iterable[str] | None = None, max_attempts: int | None = None,
-            observations: bool = True) -> list[TaskCollection]:
-    """Collect ``per_task`` successful demos of every task of a suite (or of ``tasks``)."""
+            observations: bool = True, simulator_options: dict[str, Any] | None = None) -> list[TaskCollection]:
+    """Collect ``per_task`` successful demos of every task of a suite (or of ``tasks``).
+
+    ``simulator_options`` override the suite's (e.g. more cameras for the AtomAction dataset).
+    """
     from lexibench.suite import resolve_suite
 
     suite = resolve_suite(suite_name)
@@ -319,7 +337,8 @@ def collect(suite_name: str, per_task: int, out_dir: str | Path, workers: int = 
     out_dir.mkdir(parents=True, exist_ok=True)
     workers = max(1, min(int(workers), len(names) or 1))
     shards = [names[i::workers] for i in range(workers)]
-    jobs = [(suite_ref, shard, per_task, str(out_dir), max_attempts, observations) for shard in shards if shard]
+    jobs = [(suite_ref, shard, per_task, str(out_dir), max_attempts, observations, dict(simulator_options or {}))
+            for shard in shards if shard]
     if workers == 1:
         results = [r for job in jobs for r in _collect_worker(job)]
     else:
@@ -366,19 +385,24 @@ def demos() -> None:
 @click.option("--max-attempts", type=click.IntRange(min=1), default=None,
               help=f"Seeds to try per task before giving up [default: {DEFAULT_ATTEMPTS_PER_DEMO} x per-task].")
 @click.option("--no-observations", is_flag=True, help="Store dense state only (no camera images).")
+@click.option("--sim-option", "sim_options", multiple=True, metavar="KEY=VALUE",
+              help="Override a simulator option of the suite (YAML value), e.g. 'cameras=[front,wrist]'.")
 def collect_cmd(suite_name: str, per_task: int, workers: int, out_dir: str | None, tasks: tuple[str, ...],
-                max_attempts: int | None, no_observations: bool) -> None:
+                max_attempts: int | None, no_observations: bool, sim_options: tuple[str, ...]) -> None:
     """Run each task's expert through the keyframe executor and keep successful demos."""
     from lexibench.errors import LexibenchError
     from lexibench.suite import resolve_suite
+
+    from lexibench.cli import _options
 
     try:
         suite = resolve_suite(suite_name)
     except LexibenchError as exc:
         raise click.ClickException(str(exc)) from None
+    overrides = _options(None, None, sim_options)
     out = Path(out_dir) if out_dir else Path("demos") / suite.name
     results = collect(suite_name, per_task, out, workers=workers, tasks=tasks or None,
-                      max_attempts=max_attempts, observations=not no_observations)
+                      max_attempts=max_attempts, observations=not no_observations, simulator_options=overrides)
     click.echo(format_table(results))
     click.echo(f"demos written to {out}")
     short = [r.task for r in results if r.kept < r.requested]
