@@ -117,7 +117,7 @@ class TaskSpec:
 
     name: str
     sim_task: str
-    split: str  # "seen" or "unseen"
+    split: str  # "seen", "unseen" or "extra" (AtomAction-only)
     category: str = ""
     instruction: str = ""
     variations: tuple[str, ...] = ()

@@ -34,7 +34,9 @@ import yaml
 from .errors import SuiteError
 from .interfaces import TaskSpec
 
-SPLITS = ("seen", "unseen")
+#: seen: policies train on it; unseen: policy-unseen (evaluation only); extra: a task that
+#: only feeds the AtomAction dataset (the lexicon's extra coverage), never a policy's table.
+SPLITS = ("seen", "unseen", "extra")
 DEFAULT_SEEDS = (0, 1, 2)
 DEFAULT_EPISODES = 25
 DEFAULT_MAX_KEYFRAMES = 25
@@ -155,7 +157,7 @@ def parse_suite(data: Any, source: str = "<suite>") -> Suite:
             fail(f"{where}name", f"duplicate task {name!r}")
         names.add(name)
         if t["split"] not in SPLITS:
-            fail(f"{where}split", f"must be 'seen' or 'unseen', got {t['split']!r}")
+            fail(f"{where}split", f"must be one of {', '.join(SPLITS)}, got {t['split']!r}")
         if "instruction" in t and not t["instruction"].strip():
             fail(f"{where}instruction", "must not be empty (leave it out to use the simulator's own)")
         if "variations" in t and "instruction" not in t:
