@@ -1,0 +1,1 @@
+"""Keyframe policy backbones (PerAct-, RVT-, RVT-2-, BridgeVLA- and BridgeVLA++-style)."""

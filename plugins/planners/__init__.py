@@ -1,0 +1,1 @@
+"""Planners and monitors for LexiconVLA (reference, privileged, OpenAI-compatible)."""
