@@ -65,6 +65,8 @@ def run_expert_episode(sim: Any, task: TaskSpec, env_seed: int, instruction: str
     ms_task = get_task(task.sim_task)
     ep = ExpertEpisode(task=task.sim_task, env_seed=int(env_seed), instruction=instruction)
     obs = sim.reset(task, int(env_seed), instruction)
+    # the simulator fills an empty suite instruction from the task library and the scene
+    ep.instruction = getattr(obs, "instruction", None) or instruction
     if keep_observations:
         ep.observations.append(obs)
     try:
