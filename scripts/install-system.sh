@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Installs the system part lexibench needs: a Vulkan driver SAPIEN can render with.
+# Installs the system part lexibench needs: a Vulkan driver SAPIEN can render with, and
+# Debian's chromium (headless) for the HTML report test.
 # Without a GPU that is Mesa's software driver (lavapipe), which SAPIEN 3.0.3 accepts
 # only from Mesa 24.3 on. Debian 12 ships 22.3, so there it comes from bookworm-backports.
 # Idempotent: it checks first and changes nothing when a suitable driver is present.
@@ -22,7 +23,21 @@ if ! command -v dpkg-query >/dev/null 2>&1; then
     exit 0
 fi
 
-if have_lavapipe; then exit 0; fi
+# Debian's chromium: the headless browser tests/test_html_report.py opens the HTML report in.
+install_chromium() {
+    if command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1; then
+        say "chromium is installed; nothing to do"
+        return 0
+    fi
+    local sudo=""
+    if [ "$(id -u)" != "0" ]; then sudo="sudo"; fi
+    say "installing chromium (headless, for the HTML report test)"
+    $sudo apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq chromium >/dev/null
+    command -v chromium >/dev/null 2>&1 || { say "chromium still missing after install"; exit 1; }
+}
+
+if have_lavapipe; then install_chromium; exit 0; fi
 
 SUDO=""
 if [ "$(id -u)" != "0" ]; then SUDO="sudo"; fi
@@ -46,3 +61,4 @@ $SUDO apt-get update -qq
 say "installing mesa-vulkan-drivers and libvulkan1 ${suite_opt[*]:-}"
 DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${suite_opt[@]}" mesa-vulkan-drivers libvulkan1 >/dev/null
 have_lavapipe || { say "lavapipe still missing or too old after install"; exit 1; }
+install_chromium
