@@ -105,6 +105,11 @@ class KeyframeExecutor:
         # Panda fingers are at 0.04 m when open; anything wider than half-way counts as open.
         self.gripper = OPEN if float(np.mean(fingers)) > 0.02 else CLOSED
         self.recorder.clear()
+        # PhysX reports contacts as of the last physics step, which after a reset belongs to
+        # the previous episode: until this episode steps, nothing counts as touching the
+        # gripper (every task starts with the gripper open and clear), so an episode's
+        # collision world never depends on which episode the worker ran before it.
+        self._contacts_current = False
 
     @property
     def gripper_open(self) -> bool:
@@ -121,6 +126,8 @@ class KeyframeExecutor:
 
     # -- collision world ----------------------------------------------------------
     def _touching_gripper(self, obj: Any) -> bool:
+        if not getattr(self, "_contacts_current", True):
+            return False
         scene = self.env.scene
         for link in self._gripper_links:
             f = scene.get_pairwise_contact_forces(link, obj)
@@ -233,6 +240,7 @@ class KeyframeExecutor:
     # -- execution ----------------------------------------------------------------
     def _step(self, arm_qpos: np.ndarray) -> None:
         self.env.step(np.hstack([arm_qpos, self.gripper]))
+        self._contacts_current = True
         if self.record_state:
             self.recorder.record(gripper_closed=self.gripper == CLOSED)
 

@@ -7,7 +7,6 @@ on the task library's choices (instructions, variants).
 
 from __future__ import annotations
 
-import time
 
 import numpy as np
 import pytest
@@ -73,12 +72,11 @@ def test_keyframe_reaches_target_within_1cm_and_5deg(sim):
 def test_unreachable_pose_fails_fast_without_moving(sim):
     sim.reset(SPEC, env_seed=2, instruction="")
     p0, q0 = _tcp(sim)
-    t0 = time.perf_counter()
     result = sim.step(KeyframeAction(p0 + np.array([2.0, 0.0, 0.0]), q0, gripper_open=False))
-    elapsed = time.perf_counter() - t0
     assert result.status is ExecutionStatus.UNREACHABLE
     assert result.sim_steps == 0
-    assert elapsed < 1.5  # IK rejects it; mplib's screw planner alone would take seconds
+    # IK rejects it before any path planner runs (mplib's screw planner alone would take seconds)
+    assert result.info["ik"] != "Success" and "screw" not in result.info and "rrt_connect" not in result.info
     p, _ = _tcp(sim)
     assert np.linalg.norm(p - p0) < 1e-3
     assert result.observation.proprio["gripper_open"] is True  # unreachable: the gripper is not actuated
