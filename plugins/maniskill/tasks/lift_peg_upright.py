@@ -21,6 +21,7 @@ from __future__ import annotations
 
 from ..experts.lift_peg_upright import expert
 from .base import MSTask, register_task
+from .parts_builtins import lift_peg_upright_checks
 
 TASK = register_task(MSTask(
     sim_task="LiftPegUpright-v1",
@@ -34,4 +35,5 @@ TASK = register_task(MSTask(
     expert=expert,
     phases=("approach", "grasp", "lift", "rotate", "place"),
     phase_objects=("peg", "peg", "peg", "peg", "peg"),
+    phase_checks=lift_peg_upright_checks,
 ))

@@ -27,6 +27,7 @@ from mani_skill.utils.registration import register_env
 
 from ..experts.pick_cube import expert
 from .base import MSTask, register_task
+from .parts_builtins import pick_cube_checks
 
 
 @register_env("LexiPickCube-v1", max_episode_steps=50)
@@ -51,4 +52,5 @@ TASK = register_task(MSTask(
     expert=expert,
     phases=("approach", "grasp", "lift", "transfer"),
     phase_objects=("cube", "cube", "cube", "cube"),
+    phase_checks=pick_cube_checks,
 ))

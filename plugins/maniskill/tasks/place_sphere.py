@@ -22,6 +22,7 @@ from __future__ import annotations
 
 from ..experts.place_sphere import expert
 from .base import MSTask, register_task
+from .parts_builtins import place_sphere_checks
 
 TASK = register_task(MSTask(
     sim_task="PlaceSphere-v1",
@@ -35,4 +36,5 @@ TASK = register_task(MSTask(
     expert=expert,
     phases=("approach", "grasp", "lift", "transfer", "place"),
     phase_objects=("sphere", "sphere", "sphere", "sphere", "bin"),
+    phase_checks=place_sphere_checks,
 ))

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 from ..experts.poke_cube import expert
 from .base import MSTask, register_task
+from .parts_builtins import poke_cube_checks
 
 TASK = register_task(MSTask(
     sim_task="PokeCube-v1",
@@ -37,4 +38,5 @@ TASK = register_task(MSTask(
     expert=expert,
     phases=("approach", "grasp", "lift", "transfer", "transfer", "push"),
     phase_objects=("peg", "peg", "peg", "peg", "peg", "cube"),
+    phase_checks=poke_cube_checks,
 ))

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 from ..experts.push_cube import pull_expert, push_expert
 from .base import MSTask, register_task
+from .parts_builtins import pull_cube_checks, push_cube_checks
 
 PUSH = register_task(MSTask(
     sim_task="PushCube-v1",
@@ -38,6 +39,7 @@ PUSH = register_task(MSTask(
     expert=push_expert,
     phases=("approach", "approach", "push"),
     phase_objects=("cube", "cube", "cube"),
+    phase_checks=push_cube_checks,
 ))
 
 PULL = register_task(MSTask(
@@ -52,4 +54,5 @@ PULL = register_task(MSTask(
     expert=pull_expert,
     phases=("approach", "approach", "pull"),
     phase_objects=("cube", "cube", "cube"),
+    phase_checks=pull_cube_checks,
 ))

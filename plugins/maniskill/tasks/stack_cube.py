@@ -21,6 +21,7 @@ from __future__ import annotations
 
 from ..experts.stack_cube import expert
 from .base import MSTask, register_task
+from .parts_builtins import stack_cube_checks
 
 TASK = register_task(MSTask(
     sim_task="StackCube-v1",
@@ -34,4 +35,5 @@ TASK = register_task(MSTask(
     expert=expert,
     phases=("approach", "grasp", "lift", "transfer", "place"),
     phase_objects=("red cube", "red cube", "red cube", "red cube", "green cube"),
+    phase_checks=stack_cube_checks,
 ))

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 from ..experts.stack_pyramid import expert
 from .base import MSTask, register_task
+from .parts_builtins import stack_pyramid_checks
 
 TASK = register_task(MSTask(
     sim_task="StackPyramid-v1",
@@ -39,4 +40,5 @@ TASK = register_task(MSTask(
             "approach", "grasp", "lift", "transfer", "place"),
     phase_objects=("red cube", "red cube", "red cube", "red cube", "table",
                    "blue cube", "blue cube", "blue cube", "blue cube", "red and green cubes"),
+    phase_checks=stack_pyramid_checks,
 ))
