@@ -47,6 +47,40 @@ def _options(ctx, param, values: tuple[str, ...]) -> dict[str, Any]:
     return out
 
 
+def _rates(ctx, param, value: str | None):
+    if value is None:
+        return None
+    try:
+        rates = tuple(float(r) for r in value.split(",") if r.strip())
+    except ValueError:
+        raise click.BadParameter(f"expected comma-separated numbers, got {value!r}") from None
+    if not rates or any(not 0.0 <= r <= 1.0 for r in rates) or len(set(rates)) != len(rates):
+        raise click.BadParameter(f"expected distinct rates in [0, 1], got {value!r}")
+    return rates
+
+
+def _profile_option(f):
+    return click.option("--profile", default=None, metavar="NAME",
+                        help="Artifact scale (smoke, quick, paper): build the demos, dataset, codebooks, adapters "
+                             "and policies the arms lack, cached under artifacts/, and use its seeds x episodes "
+                             "(--lexicon alone builds at the quick scale).")(f)
+
+
+def _prepare_arms(arms, suite, profile: str | None, quiet: bool) -> dict[str, Any]:
+    """Let plugins build what the arms need (hook ``prepare_arms``); the profile's plan, if any."""
+    from .plugins import get_registry
+
+    say = (lambda line: None) if quiet else (lambda line: click.echo(line, err=True))
+    results = [r for r in get_registry().pm.hook.prepare_arms(arms=arms, suite=suite, profile=profile, progress=say)
+               if r]
+    if profile is not None and not results:
+        raise LexibenchError(f"--profile {profile}: no installed plugin prepares arms (the lexicon plugin does)")
+    plan: dict[str, Any] = {}
+    for r in results:
+        plan.update(r)
+    return plan
+
+
 def _tasks(ctx, param, value: str | None):
     if value is None:
         return None
@@ -125,8 +159,23 @@ def _run_common(f):
     return f
 
 
+def _video_options(f):
+    """``--record-video K`` and ``--record-failures`` (rollout videos, see lexibench.video)."""
+    f = click.option("--record-failures", is_flag=True,
+                     help="Also record every failed episode (all are recorded; successful ones beyond K are dropped).")(f)
+    return click.option("--record-video", type=click.IntRange(min=0), default=0, show_default=True, metavar="K",
+                        help="Record MP4 videos of the first K episodes of every task into RUN/videos/.")(f)
+
+
+def _recording(record_video: int, record_failures: bool):
+    from .video import RecordingRequest
+
+    request = RecordingRequest(first=record_video, failures=record_failures)
+    return request if request.active else None
+
+
 def _execute(suite_name, seeds, episodes, task_names, workers, executor_kind, address, ray_num_cpus, ray_num_gpus,
-             out, run_id, resume, sim_options, quiet, as_json, arms) -> None:
+             out, run_id, resume, sim_options, quiet, as_json, arms, recording=None, profile=None):
     from .evaluate import default_run_id, evaluate, results_root
     from .executors import make_executor
     from .protocol import RunConfig
@@ -134,6 +183,10 @@ def _execute(suite_name, seeds, episodes, task_names, workers, executor_kind, ad
     from .suite import resolve_suite
 
     suite = resolve_suite(suite_name)
+    plan = _prepare_arms(arms, suite, profile, quiet or as_json)
+    if profile is not None:  # an explicit profile also sets the evaluation scale; else the suite's protocol
+        seeds = seeds or (tuple(plan["seeds"]) if plan.get("seeds") else None)
+        episodes = episodes or plan.get("episodes")
     config = RunConfig(
         suite=suite, seeds=seeds or suite.seeds, episodes=episodes or suite.episodes, arms=arms,
         simulator=suite.simulator, simulator_options={**suite.simulator_options, **sim_options}, tasks=task_names,
@@ -146,7 +199,8 @@ def _execute(suite_name, seeds, episodes, task_names, workers, executor_kind, ad
         raise LexibenchError(f"{run_dir} already holds this run; add --resume to complete it, "
                              "or --run-id/--out for a new one")
     executor = make_executor(workers, executor_kind, address, ray_num_cpus, ray_num_gpus)
-    summary = evaluate(config, run_dir, workers=workers, show_progress=not (quiet or as_json), executor=executor)
+    summary = evaluate(config, run_dir, workers=workers, show_progress=not (quiet or as_json), executor=executor,
+                       recording=recording)
     if as_json:
         tables = build_tables([str(run_dir)])
         click.echo(json.dumps({"run_dir": str(run_dir), "planned": summary.planned, "completed": summary.completed,
@@ -155,6 +209,7 @@ def _execute(suite_name, seeds, episodes, task_names, workers, executor_kind, ad
         if summary.completed:
             click.echo(render_text(build_tables([str(run_dir)])))
         click.echo(f"run directory: {run_dir} ({summary.completed}/{summary.planned} episodes, {summary.status})")
+    return run_dir, summary
 
 
 @cli.command()
@@ -165,30 +220,63 @@ def _execute(suite_name, seeds, episodes, task_names, workers, executor_kind, ad
 @click.option("--lexicon", is_flag=True, help="Wrap the backbone with LexiconVLA.")
 @click.option("--planner", default=None, help="Planner plugin for --lexicon.")
 @click.option("--wrapper", default="lexiconvla", show_default=True, help="Wrapper plugin used by --lexicon.")
+@_profile_option
+@_video_options
 def run(suite_name, seeds, episodes, task_names, workers, executor_kind, address, ray_num_cpus, ray_num_gpus, out,
-        run_id, resume, sim_options, quiet, as_json, backbone, backbone_options, lexicon, planner, wrapper):
-    """Evaluate one backbone (optionally with the lexicon) on a suite."""
-    from .evaluate import arm_from_cli
+        run_id, resume, sim_options, quiet, as_json, backbone, backbone_options, lexicon, planner, wrapper,
+        profile, record_video, record_failures):
+    """Evaluate one backbone on a suite; with --lexicon, the backbone AND LexiconVLA around it on one plan."""
+    from .evaluate import arm_from_cli, lexicon_run_arms
 
     if planner and not lexicon:
         raise LexibenchError("--planner is only used with --lexicon")
-    arm = arm_from_cli(backbone, lexicon, planner, wrapper, backbone_options)
+    arms = (lexicon_run_arms(backbone, planner, wrapper, backbone_options) if lexicon
+            else [arm_from_cli(backbone, lexicon, planner, wrapper, backbone_options)])
     _execute(suite_name, seeds, episodes, task_names, workers, executor_kind, address, ray_num_cpus, ray_num_gpus,
-             out, run_id, resume, sim_options, quiet, as_json, [arm])
+             out, run_id, resume, sim_options, quiet, as_json, arms, _recording(record_video, record_failures),
+             profile=profile)
 
 
 @cli.command()
 @_run_common
-@click.option("--ablation", "ablation_name", required=True, help="Ablation file or name in suites/ablations/.")
+@click.option("--ablation", "ablation_name", default="table2", show_default=True,
+              help="Ablation file or name in suites/ablations/ (table2: the paper's module ablation).")
 @click.option("--backbone", default=None, help="Backbone for arms that do not name one.")
+@click.option("--codebook-sizes", is_flag=True, help="Also the codebook-size arms (x0.25, x0.5, x2; x1 is the full arm).")
+@click.option("--monitor-errors", callback=_rates, metavar="RATES",
+              help="Also the privileged monitor at these error rates, e.g. 0,0.1,0.2,0.3.")
+@_profile_option
+@_video_options
 def ablate(suite_name, seeds, episodes, task_names, workers, executor_kind, address, ray_num_cpus, ray_num_gpus,
-           out, run_id, resume, sim_options, quiet, as_json, ablation_name, backbone):
-    """Evaluate every arm of an ablation on one plan (identical episodes for every arm)."""
+           out, run_id, resume, sim_options, quiet, as_json, ablation_name, backbone, codebook_sizes, monitor_errors,
+           profile, record_video, record_failures):
+    """Evaluate every arm of an ablation on one plan (identical episodes for every arm); writes its plots."""
     from .ablation import load_ablation
+    from .evaluate import ablation_extra_arms, write_ablation_plots
 
     ablation = load_ablation(ablation_name, backbone)
-    _execute(suite_name, seeds, episodes, task_names, workers, executor_kind, address, ray_num_cpus, ray_num_gpus,
-             out, run_id, resume, sim_options, quiet, as_json, ablation.arms)
+    arms = list(ablation.arms)
+    if codebook_sizes or monitor_errors:
+        lexicon_arms = [a for a in arms if a.lexicon]
+        if not lexicon_arms:
+            raise LexibenchError(f"ablation {ablation.name!r} has no lexicon arm to vary")
+        arms += ablation_extra_arms(lexicon_arms[0].backbone, codebook_sizes, monitor_errors,
+                                    lexicon_arms[0].wrapper or "lexiconvla")
+    full = next((a.name for a in arms if a.lexicon and not a.wrapper_options and not a.planner), None)
+    run_dir, summary = _execute(suite_name, seeds, episodes, task_names, workers, executor_kind, address,
+                                ray_num_cpus, ray_num_gpus, out, run_id, resume, sim_options, quiet, as_json, arms,
+                                _recording(record_video, record_failures), profile=profile)
+    if summary.completed and (codebook_sizes or monitor_errors):
+        from .report import build_tables
+
+        for path in write_ablation_plots(build_tables([str(run_dir)]), Path(run_dir), full):
+            if not (quiet or as_json):
+                click.echo(f"plot written to {path}")
+
+
+for _param in ablate.params:  # `ablate --backbone NAME` alone runs the 26-task protocol
+    if _param.name == "suite_name":
+        _param.required, _param.default, _param.show_default = False, "rlbench26", True
 
 
 @cli.command()
@@ -220,6 +308,19 @@ def export(runs, fmt, output, baseline):
     from .report import build_tables, export as do_export, write_output
 
     write_output(do_export(build_tables(runs, baseline), fmt), output)
+
+
+@cli.command()
+@click.argument("runs", nargs=-1, required=True, type=click.Path())
+@click.option("-o", "--output", type=click.Path(dir_okay=False), default="report.html", show_default=True,
+              help="HTML file to write (videos are linked relative to it).")
+@click.option("--baseline", help="Compare every method against this one.")
+def report(runs, output, baseline):
+    """Write one static HTML page: tables, ablation, plots, provenance, episodes with videos."""
+    from .html_report import write_report
+
+    path = write_report(list(runs), output, baseline)
+    click.echo(f"report written to {path}")
 
 
 @cli.command()

@@ -8,11 +8,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
+from .errors import LexibenchError
 from .executors import Executor, make_executor
 from .plugins import Registry, get_registry
 from .progress import NullProgress, TaskProgress
 from .protocol import ArmConfig, RunConfig, pending_items
 from .store import RunStore, environment_info
+from .video import RecordingRequest, mark_items, save_video
 
 
 def results_root() -> Path:
@@ -39,6 +41,94 @@ def arm_from_cli(backbone: str, lexicon: bool, planner: str | None, wrapper: str
                      wrapper=wrapper if lexicon else None, planner=planner if lexicon else None)
 
 
+def lexicon_run_arms(backbone: str, planner: str | None, wrapper: str,
+                     backbone_options: dict[str, Any]) -> list[ArmConfig]:
+    """The two arms of ``lexibench run --lexicon``: the base backbone and LexiconVLA around it,
+    evaluated on one plan (identical episodes), so the report pairs them."""
+    return [arm_from_cli(backbone, False, None, wrapper, dict(backbone_options)),
+            arm_from_cli(backbone, True, planner, wrapper, dict(backbone_options))]
+
+
+#: ``--codebook-sizes`` arms: the VQAA size variants besides x1 (x1 is the full arm).
+CODEBOOK_SIZE_ARMS = (("x0.25", "size-x0.25"), ("x0.5", "size-x0.5"), ("x2", "size-x2"))
+
+
+def ablation_extra_arms(backbone: str, codebook_sizes: bool, monitor_errors: tuple[float, ...] | None,
+                        wrapper: str = "lexiconvla") -> list[ArmConfig]:
+    """Arms ``lexibench ablate`` adds: the codebook-size variants (``--codebook-sizes``) and the
+    privileged monitor at each error rate (``--monitor-errors``). The size variant is named in
+    ``wrapper_options["codebook_variant"]`` for the plugin that prepares arms."""
+    arms: list[ArmConfig] = []
+    if codebook_sizes:
+        for label, variant in CODEBOOK_SIZE_ARMS:
+            arms.append(ArmConfig(name=f"codebook {label}", backbone=backbone, lexicon=True, wrapper=wrapper,
+                                  wrapper_options={"codebook_variant": variant}))
+    for e in monitor_errors or ():
+        if not 0.0 <= float(e) <= 1.0:
+            raise LexibenchError(f"--monitor-errors: every rate must be in [0, 1], got {e}")
+        arms.append(ArmConfig(name=f"monitor error {float(e):g}", backbone=backbone, lexicon=True, wrapper=wrapper,
+                              planner="privileged", planner_options={"error_rate": float(e)}))
+    return arms
+
+
+def write_ablation_plots(tables: Any, run_dir: Path, full_arm: str | None = None) -> list[Path]:
+    """The codebook-size and monitor-quality plots (PNG in ``run_dir``) of an ablation run's
+    tables: success (Unseen / Seen / Overall) against codebook size and monitor error rate.
+    A plot is written only when its arms are in the run; returns the files written."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    groups = tables.groups
+    have = set(groups["method"])
+
+    def series(points: list[tuple[float, str]], path: Path, xlabel: str, title: str, log_x: bool) -> Path | None:
+        points = [(x, m) for x, m in points if m in have]
+        if len(points) < 2:
+            return None
+        fig, ax = plt.subplots(figsize=(5, 3.5))
+        for group in ("unseen", "seen", "overall"):
+            xs, ys = [], []
+            for x, m in sorted(points):
+                row = groups[(groups.method == m) & (groups.group == group)]
+                if not row.empty:
+                    xs.append(x)
+                    ys.append(float(row["mean"].iloc[0]))
+            if xs:
+                ax.plot(xs, ys, marker="o", label=group.capitalize())
+        if log_x:
+            ax.set_xscale("log", base=2)
+        ax.set_xticks([x for x, _ in points], [f"x{x:g}" if log_x else f"{x:g}" for x, _ in points])
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel("success rate (%)")
+        ax.set_ylim(-2, 102)
+        ax.set_title(title)
+        ax.legend()
+        fig.tight_layout()
+        tmp = path.with_name(path.stem + ".tmp.png")
+        fig.savefig(tmp, dpi=120)
+        plt.close(fig)
+        os.replace(tmp, path)
+        return path
+
+    size_points = [(float(lbl[1:]), f"codebook {lbl}") for lbl, _ in CODEBOOK_SIZE_ARMS]
+    if full_arm:
+        size_points.append((1.0, full_arm))
+    monitor_points = []
+    for m in have:
+        if m.startswith("monitor error "):
+            try:
+                monitor_points.append((float(m.rsplit(" ", 1)[1]), m))
+            except ValueError:
+                continue
+    out = [series(size_points, run_dir / "codebook_sizes.png", "codebook size (x paper's K_g=36, K_d=192)",
+                  "Codebook size", True),
+           series(monitor_points, run_dir / "monitor_quality.png", "privileged monitor error rate",
+                  "Monitor quality", False)]
+    return [p for p in out if p is not None]
+
+
 @dataclass
 class RunSummary:
     """What a finished (or interrupted) driver session did."""
@@ -58,11 +148,14 @@ def plugin_provenance(registry: Registry) -> list[dict[str, Any]]:
 
 def evaluate(config: RunConfig, run_dir: Path, workers: int = 1, show_progress: bool = True,
              executor: Executor | None = None, registry: Registry | None = None,
-             on_record: Callable[[dict[str, Any]], None] | None = None) -> RunSummary:
+             on_record: Callable[[dict[str, Any]], None] | None = None,
+             recording: RecordingRequest | None = None) -> RunSummary:
     """Run (or resume) ``config`` into ``run_dir``; returns when every planned episode is recorded.
 
     Records are appended as they finish; an interrupt closes the manifest as
-    ``interrupted`` and re-raises, losing nothing that finished.
+    ``interrupted`` and re-raises, losing nothing that finished. ``recording`` asks for
+    rollout videos (:mod:`lexibench.video`); they are written here, by the driver, into
+    ``run_dir/videos/`` before their record is appended.
     """
     registry = registry or get_registry()
     # Resolve names before any process starts, so a typo fails in a second with one line.
@@ -77,7 +170,7 @@ def evaluate(config: RunConfig, run_dir: Path, workers: int = 1, show_progress: 
     plan = config.plan()
     planned = len(plan) * len(config.arms)
     done = store.existing_records(config.to_dict(), config.digest())
-    items = pending_items(config, [(r["arm"], r["key"]) for r in done])
+    items = mark_items(config, pending_items(config, [(r["arm"], r["key"]) for r in done]), recording)
     executor = executor or make_executor(workers)
     ran = 0
     status = "interrupted"
@@ -98,7 +191,7 @@ def evaluate(config: RunConfig, run_dir: Path, workers: int = 1, show_progress: 
         try:
             with view:
                 for record in executor.run(items):
-                    store.append(record)
+                    store.append(save_video(record, run_dir))
                     ran += 1
                     view.update(record)
                     if on_record is not None:

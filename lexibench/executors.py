@@ -23,6 +23,7 @@ from .interfaces import Policy, Simulator
 from .plugins import Registry, get_registry
 from .protocol import ArmConfig, RunConfig, WorkItem, make_shards
 from .runner import run_episode, run_episode_batch
+from .video import EpisodeRecorder, RecordedItem, finish_recording
 
 
 def build_policy(registry: Registry, arm: ArmConfig) -> Policy:
@@ -57,11 +58,17 @@ class EpisodeWorker:
             raise
 
     def run(self, item: WorkItem) -> dict[str, Any]:
-        """Run one work item and return its record."""
-        return run_episode(self.sim, self.policies[item.arm], self.tasks[item.key.task], item.key,
-                           self.config.env_seed(item.key), item.arm)
+        """Run one work item and return its record (with its video, for a recorded item)."""
+        recorder = EpisodeRecorder(item.fps) if isinstance(item, RecordedItem) else None
+        record = run_episode(self.sim, self.policies[item.arm], self.tasks[item.key.task], item.key,
+                             self.config.env_seed(item.key), item.arm, recorder=recorder)
+        if recorder is not None:
+            finish_recording(recorder, item, record)
+        return record
 
     def _capacity(self, item: WorkItem) -> int:
+        if isinstance(item, RecordedItem):  # recorded episodes run alone: one scene, one video camera
+            return 1
         policy = self.policies[item.arm]
         return self.sim.batch_capacity(self.tasks[item.key.task]) if policy.supports_batch else 1
 
@@ -81,7 +88,8 @@ class EpisodeWorker:
             first = ordered[i]
             cap = self._capacity(first)
             j = i + 1
-            while j < len(ordered) and j - i < cap and (ordered[j].arm, ordered[j].key.task) == (first.arm, first.key.task):
+            while (j < len(ordered) and j - i < cap and self._capacity(ordered[j]) > 1
+                   and (ordered[j].arm, ordered[j].key.task) == (first.arm, first.key.task)):
                 j += 1
             group = ordered[i:j]
             if len(group) == 1:

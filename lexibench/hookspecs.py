@@ -35,3 +35,20 @@ def register_wrappers(register):
 @hookspec
 def register_commands(cli):
     """Add click commands to the ``lexibench`` group (e.g. ``demos``, ``train``)."""
+
+
+@hookspec
+def prepare_arms(arms, suite, profile, progress):
+    """Build what the arms of a run need and fill their options in, before the run starts.
+
+    Called by ``lexibench run`` and ``lexibench ablate`` with the run's arms
+    (:class:`lexibench.protocol.ArmConfig`, to be edited in place, e.g. a
+    ``backbone_options["checkpoint"]`` or a ``wrapper_options["adapter"]`` path), the resolved
+    :class:`lexibench.suite.Suite`, the ``--profile`` name (None when not given) and a
+    ``progress(line)`` callback for progress lines. Unknown profile names raise
+    :class:`lexibench.errors.LexibenchError`.
+
+    Returns None when the plugin did nothing, else a dict that may hold the profile's
+    evaluation plan: ``{"profile": name, "seeds": [...], "episodes": n}`` (used where the
+    command line gives no ``--seeds`` / ``--episodes``).
+    """

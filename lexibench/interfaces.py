@@ -191,6 +191,23 @@ class Simulator(ABC):
         """Execute one keyframe in every scene; ``None`` marks a finished episode (its scene holds)."""
         raise NotImplementedError
 
+    # ---- optional: rollout videos (lexibench run --record-video); called only for recorded episodes
+
+    def render_frame(self) -> np.ndarray | None:
+        """The current scene from a fixed third-person video camera (HxWx3 uint8).
+
+        None (the default) means the simulator has no video camera: no video is written.
+        Not a policy observation: it may show what policies never see (goal markers).
+        """
+        return None
+
+    def set_frame_sink(self, sink: Callable[[np.ndarray], None] | None) -> None:
+        """While ``sink`` is set, call it with a few :meth:`render_frame` images sampled
+        during each keyframe's execution (not every physics step); ``None`` stops it.
+
+        The default samples nothing, so videos hold one frame per keyframe.
+        """
+
 
 class Policy(ABC):
     """A keyframe policy: one call per keyframe, one action per call."""

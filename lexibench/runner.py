@@ -105,8 +105,12 @@ class _Episode:
 
 
 def run_episode(sim: Simulator, policy: Policy, task: TaskSpec, key: EpisodeKey, env_seed: int,
-                arm: str) -> dict[str, Any]:
-    """Run one episode and return its record (see :mod:`lexibench.store` for the fields)."""
+                arm: str, recorder: Any = None) -> dict[str, Any]:
+    """Run one episode and return its record (see :mod:`lexibench.store` for the fields).
+
+    ``recorder`` (a :class:`lexibench.video.EpisodeRecorder`, only for recorded episodes)
+    is told about the reset and every keyframe; its rendering time counts as sim time.
+    """
     ep = _Episode(task, key, env_seed, arm)
     stage = "simulator"
     try:
@@ -114,6 +118,8 @@ def run_episode(sim: Simulator, policy: Policy, task: TaskSpec, key: EpisodeKey,
         obs = sim.reset(task, env_seed, ep.instruction)
         stage = "policy"
         policy.reset(ep.begin(obs, policy, sim))
+        if recorder is not None:
+            recorder.start(sim, ep.instruction)
         ep.t_sim += time.perf_counter() - t0
         while not ep.done:
             stage = "policy"
@@ -121,12 +127,19 @@ def run_episode(sim: Simulator, policy: Policy, task: TaskSpec, key: EpisodeKey,
             action = policy.act(ep.obs)
             t1 = time.perf_counter()
             stage = "simulator"
+            if recorder is not None:
+                recorder.keyframe(ep.record["keyframes"] + 1, action.info)
             result = sim.step(action)
+            if recorder is not None:
+                recorder.after_step(ExecutionStatus(result.status).value)
             ep.t_policy += t1 - t0
             ep.t_sim += time.perf_counter() - t1
             ep.step(action, result)
     except Exception as exc:  # one bad episode must never stop the run
         ep.fail(stage, exc)
+    finally:
+        if recorder is not None:
+            recorder.stop()
     return ep.finish()
 
 

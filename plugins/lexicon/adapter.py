@@ -457,3 +457,36 @@ class CodeRetriever:
         g_code, d_code = self.lexicon.lookup(g_idx, d_idx)
         return (None if g_idx is None else int(g_idx[0]), None if d_idx is None else d_idx[0].tolist(),
                 None if g_code is None else g_code[0], None if d_code is None else d_code[0])
+
+
+# -- AtomAction -> adapter samples -------------------------------------------------------
+def samples_from_dataset(dataset_dir: str | Path, lexicon: Any, cfg: AdapterConfig, split: str = "all",
+                         batch: int = 64, **filters: Any) -> list[AdapterSample]:
+    """Adapter samples from a built AtomAction dataset, labelled by the frozen lexicon.
+
+    Each segment gives the start views of ``cfg.cameras``, its eight descriptions as the
+    subtask phrasings (one drawn per step in training, as a planner's wording varies), and
+    the global / detail indices the frozen VQAA encoder assigns to its trajectory.
+    Episodes (task + env seed) group the held-out split.
+    """
+    from .dataset.loader import AtomActionDataset, collate
+
+    views = {cam: AtomActionDataset(dataset_dir, split=split, camera=cam, **filters) for cam in cfg.cameras}
+    first = views[cfg.cameras[0]]
+    if not len(first):
+        raise LexibenchError(f"no AtomAction segments in {dataset_dir} for this selection")
+    out: list[AdapterSample] = []
+    for start in range(0, len(first), batch):
+        rows = range(start, min(start + batch, len(first)))
+        items = {cam: [views[cam][i] for i in rows] for cam in cfg.cameras}
+        base = items[cfg.cameras[0]]
+        g_idx, d_idx, _, _ = lexicon.encode(collate(base))
+        for j, it in enumerate(base):
+            episode = it["id"].rsplit("/", 1)[0]  # "<task>/v<variation>/e<episode>"
+            out.append(AdapterSample(
+                images={cam: items[cam][j]["start_image"].numpy() for cam in cfg.cameras},
+                instructions=[t for t in it["descriptions"].values() if t],
+                global_index=None if g_idx is None else int(g_idx[j]),
+                detail_indices=None if d_idx is None else [int(v) for v in d_idx[j]],
+                group=episode, task=it["task"], label=it["action"]))
+    return out

@@ -24,6 +24,13 @@ os.environ.setdefault("MS_SKIP_ASSET_DOWNLOAD_PROMPT", "1")
 
 OBS_MODE = "rgb+depth+segmentation"
 
+#: The fixed third-person camera of rollout videos (``--record-video``): beside and in front
+#: of the table, seeing the robot (base at x = -0.615) and the whole workspace. It is a
+#: ManiSkill "human render camera", which ``get_obs`` never renders: it costs nothing
+#: unless a recorded episode asks for a frame.
+VIDEO_CAMERA = "lexibench_video"
+VIDEO_VIEW = {"eye": [0.5, 0.7, 0.55], "target": [-0.2, 0.0, 0.12], "fov": 1.0}
+
 
 class _CachedEnv:
     """One built env with its executor and the robot's segmentation ids."""
@@ -46,12 +53,23 @@ class ManiSkillSimulator(Simulator):
       "fov": rad}}`` (the wrist camera accepts only ``fov``).
     - ``sim_backend`` (``"auto"``, ``"cpu"`` or ``"gpu"``): auto picks the GPU when
       ``torch.cuda`` is available; rendering then uses the CUDA device too.
+    - ``num_envs`` (default 1): sub-scenes of one GPU-simulated env that run side by side
+      (:meth:`reset_batch` / :meth:`step_batch`, see :mod:`.batched`). It needs the GPU
+      backend: without CUDA, ``sim_backend="gpu"`` or ``num_envs > 1`` is refused with one
+      line, except ``num_envs > 1`` with ``sim_backend="auto"``, which falls back to 1 with
+      a warning (so one suite file serves GPU and CPU machines). Tasks built on
+      :class:`.tasks.scene.LexiTableEnv` (one success predicate, one variation per env) are
+      never batched: :meth:`batch_capacity` says 1 for them.
     - ``max_steps_per_keyframe`` (default 300): physics (control) steps one keyframe may use.
     - ``workspace_bounds`` (``[[xmin, ymin, zmin], [xmax, ymax, zmax]]``, metres): the
       point-cloud crop.
     - ``record_state`` (default True): dense robot state per step in ``StepResult.trajectory``.
     - ``point_cloud`` (default True): compute the fused point cloud at each observation.
     - ``rrt_planning_time`` (default 1.0 s): RRTConnect's time limit when the screw motion fails.
+    - ``video_size`` (default [384, 288], width and height): the video camera's resolution.
+    - ``video_every`` (default 8): a recorded episode gets one frame every this many
+      physics (control) steps while a keyframe executes (0.4 s of simulated time at
+      ManiSkill's 20 Hz control), plus one after every keyframe.
 
     Privileged access for scripted experts: :attr:`env` (the unwrapped ManiSkill
     ``BaseEnv``), :attr:`ms_task` (the current ``MSTask``), :attr:`planner` (the mplib
@@ -65,7 +83,8 @@ class ManiSkillSimulator(Simulator):
                  workspace_bounds: Sequence[Sequence[float]] = DEFAULT_WORKSPACE_BOUNDS,
                  record_state: bool = True, point_cloud: bool = True,
                  camera_poses: Mapping[str, Mapping[str, Any]] | None = None,
-                 rrt_planning_time: float = 1.0):
+                 rrt_planning_time: float = 1.0, video_size: Sequence[int] = (384, 288), video_every: int = 8,
+                 num_envs: int = 1):
         try:
             self.cameras = validate_camera_names(cameras)
         except ValueError as exc:
@@ -74,6 +93,7 @@ class ManiSkillSimulator(Simulator):
         if sim_backend not in ("auto", "cpu", "gpu"):
             raise LexibenchError(f"maniskill simulator: sim_backend must be auto, cpu or gpu, not {sim_backend!r}")
         self.sim_backend_option = sim_backend
+        self.num_envs = _resolve_num_envs(sim_backend, num_envs)
         self.max_steps_per_keyframe = int(max_steps_per_keyframe)
         bounds = np.asarray(workspace_bounds, dtype=np.float32)
         if bounds.shape != (2, 3) or np.any(bounds[0] >= bounds[1]):
@@ -83,6 +103,17 @@ class ManiSkillSimulator(Simulator):
         self.compute_point_cloud = bool(point_cloud)
         self.camera_poses = {k: dict(v) for k, v in (camera_poses or {}).items()}
         self.rrt_planning_time = float(rrt_planning_time)
+        try:
+            self.video_size = tuple(int(v) for v in video_size)
+        except (TypeError, ValueError):
+            raise LexibenchError(f"maniskill simulator: video_size must be [width, height], not {video_size!r}") from None
+        if len(self.video_size) != 2 or min(self.video_size) < 16 or any(v % 2 for v in self.video_size):
+            raise LexibenchError(f"maniskill simulator: video_size must be two even sizes >= 16, not {video_size!r}")
+        if int(video_every) < 1:
+            raise LexibenchError(f"maniskill simulator: video_every must be >= 1, not {video_every!r}")
+        self.video_every = int(video_every)
+        self._frame_sink: Any = None
+        self.frames_rendered = 0  # video frames rendered so far (0 in a run without recording)
         self._envs: dict[str, _CachedEnv] = {}
         self._current: _CachedEnv | None = None
         self._ms_task: Any = None
@@ -90,6 +121,9 @@ class ManiSkillSimulator(Simulator):
         self._instruction = ""
         self._keyframe = 0
         self._checked = False
+        self._batch: _CachedEnv | None = None  # the batched env of the current reset_batch
+        self._batch_envs: dict[str, _CachedEnv] = {}
+        self._batch_state: dict[str, Any] = {}
 
     # -- backend choice -----------------------------------------------------------
     @property
@@ -132,7 +166,7 @@ class ManiSkillSimulator(Simulator):
             )
         return ms_task
 
-    def _build(self, ms_task: Any) -> _CachedEnv:
+    def _build(self, ms_task: Any, num_envs: int = 1) -> _CachedEnv:
         import mani_skill.envs  # noqa: F401  (registers the built-in envs)
         from mani_skill.utils.registration import REGISTERED_ENVS
 
@@ -142,7 +176,8 @@ class ManiSkillSimulator(Simulator):
         if ms_task.env_id not in REGISTERED_ENVS:
             raise LexibenchError(f"ManiSkill has no env {ms_task.env_id!r} (task {ms_task.sim_task!r})")
         spec = REGISTERED_ENVS[ms_task.env_id]
-        cls = env_class_with_cameras(spec.cls, self.cameras, self.image_size, self.camera_poses)
+        cls = _with_video_camera(env_class_with_cameras(spec.cls, self.cameras, self.image_size, self.camera_poses),
+                                 self.video_size)
         gpu = self.sim_backend == "gpu"
         kwargs = {
             **spec.default_kwargs,
@@ -151,7 +186,7 @@ class ManiSkillSimulator(Simulator):
             "sim_backend": "physx_cuda" if gpu else "physx_cpu",
             "render_backend": "sapien_cuda" if gpu else "cpu",
             "robot_uids": "panda",
-            "num_envs": 1,
+            "num_envs": int(num_envs),
             # Keyframe episodes are judged by evaluate(); dense rewards would cost ~0.3 ms a step.
             "reward_mode": "none",
             **dict(ms_task.make_kwargs),
@@ -167,8 +202,11 @@ class ManiSkillSimulator(Simulator):
                 f"ManiSkill task {ms_task.sim_task!r} could not be built offline "
                 f"({type(exc).__name__}: {exc}); it probably needs downloaded assets"
             ) from None
-        executor = KeyframeExecutor(env, max_steps_per_keyframe=self.max_steps_per_keyframe,
-                                    record_state=self.record_state, rrt_planning_time=self.rrt_planning_time)
+        executor_cls: Any = KeyframeExecutor
+        if num_envs > 1:
+            from .batched import BatchedKeyframeExecutor as executor_cls
+        executor = executor_cls(env, max_steps_per_keyframe=self.max_steps_per_keyframe,
+                                record_state=self.record_state, rrt_planning_time=self.rrt_planning_time)
         return _CachedEnv(env, executor)
 
     def reset(self, task: TaskSpec, env_seed: int, instruction: str) -> Observation:
@@ -201,7 +239,10 @@ class ManiSkillSimulator(Simulator):
         if self._current is None:
             raise LexibenchError("maniskill simulator: step() before reset()")
         env = self._current.env
-        result = self._current.executor.execute(action)  # renders nothing while stepping
+        if self._frame_sink is None:
+            result = self._current.executor.execute(action)  # renders nothing while stepping
+        else:
+            result = self._execute_sampled(action)
         success = bool(_np(env.evaluate()["success"]).reshape(-1)[0])
         self._keyframe += 1
         t0 = time.perf_counter()
@@ -214,6 +255,143 @@ class ManiSkillSimulator(Simulator):
     def execute(self, action: KeyframeAction) -> StepResult:
         """Same as :meth:`step` (the name scripted experts use)."""
         return self.step(action)
+
+    # -- batched scenes (GPU backend, num_envs > 1; see batched.py) ---------------------
+    def batch_capacity(self, task: TaskSpec) -> int:
+        """``num_envs`` for a batchable task on the GPU backend, else 1 (the serial path)."""
+        if self.num_envs <= 1 or self.sim_backend != "gpu":
+            return 1
+        try:
+            ms_task = self._lookup(task.sim_task)
+        except LexibenchError:
+            return 1  # reset() reports the problem with the episode
+        return self.num_envs if _batchable(ms_task.env_id) else 1
+
+    def reset_batch(self, task: TaskSpec, env_seeds: Sequence[int], instructions: Sequence[str]) -> list[Observation]:
+        """Reset sub-scene i with ``env_seeds[i]`` (as a one-env GPU reset with that seed) and observe all."""
+        from .batched import reset_sub_scenes
+
+        if self.batch_capacity(task) < len(env_seeds) or not env_seeds:
+            raise LexibenchError(f"maniskill simulator: {len(env_seeds)} scenes asked of {task.sim_task!r}, "
+                                 f"which runs {self.batch_capacity(task)} side by side here")
+        if not self._checked:
+            self.check()
+        ms_task = self._lookup(task.sim_task)
+        cached = self._batch_envs.get(task.sim_task)
+        if cached is None:
+            cached = self._batch_envs[task.sim_task] = self._build(ms_task, self.num_envs)
+        env = cached.env
+        reset_sub_scenes(env, env_seeds)
+        cached.executor.reset()
+        if self.compute_point_cloud:
+            from .observations import robot_segmentation_ids
+
+            cached.robot_ids = robot_segmentation_ids(env)
+        pool = (ms_task.instruction, *ms_task.variations)
+        texts = [_format_instruction(ins or pool[int(seed) % len(pool)], env, task.sim_task)
+                 for seed, ins in zip(env_seeds, instructions)]
+        self._batch = cached
+        self._batch_state = {"task": task, "n": len(env_seeds), "instructions": texts,
+                             "keyframes": [0] * len(env_seeds)}
+        return self._observe_batch([None] * len(env_seeds))
+
+    def step_batch(self, actions: Sequence[KeyframeAction | None]) -> list[StepResult | None]:
+        """Execute ``actions[i]`` in sub-scene i in lockstep; ``None`` scenes hold and get ``None``."""
+        from .batched import success_all
+
+        if self._batch is None:
+            raise LexibenchError("maniskill simulator: step_batch() before reset_batch()")
+        n = self._batch_state["n"]
+        if len(actions) != n:
+            raise LexibenchError(f"maniskill simulator: {len(actions)} actions for a batch of {n} scenes")
+        results = self._batch.executor.execute(list(actions))
+        success = success_all(self._batch.env)
+        statuses = []
+        for i in range(n):
+            if actions[i] is not None:
+                self._batch_state["keyframes"][i] += 1
+            statuses.append(None if results[i] is None else results[i].status)
+        t0 = time.perf_counter()
+        obs = self._observe_batch(statuses, only=[a is not None for a in actions])
+        dt = (time.perf_counter() - t0) / max(1, sum(a is not None for a in actions))
+        out: list[StepResult | None] = []
+        for i in range(n):
+            r = results[i]
+            if r is None:
+                out.append(None)
+                continue
+            r.info["observe_time_s"] = dt
+            r.info["status"] = r.status.value
+            out.append(StepResult(observation=obs[i], status=r.status, success=bool(success[i]),
+                                  sim_steps=r.sim_steps, trajectory=r.trajectory, info=r.info))
+        return out
+
+    def _observe_batch(self, statuses: Sequence[ExecutionStatus | None],
+                       only: Sequence[bool] | None = None) -> list[Observation | None]:
+        """Render every camera once for all sub-scenes; one Observation per scene in ``only``."""
+        from .batched import proprio_at, slice_obs
+        from .observations import camera_images, fused_point_cloud
+
+        cached, state = self._batch, self._batch_state
+        env = cached.env
+        raw = env.get_obs(unflattened=True)
+        out: list[Observation | None] = []
+        for i in range(state["n"]):
+            if only is not None and not only[i]:
+                out.append(None)
+                continue
+            images = camera_images(slice_obs(raw, i), self.cameras)
+            cloud = (fused_point_cloud(images, self.workspace_bounds, cached.robot_ids)
+                     if self.compute_point_cloud else None)
+            k = state["keyframes"][i]
+            out.append(Observation(instruction=state["instructions"][i], keyframe_index=k, cameras=images,
+                                   point_cloud=cloud, proprio=proprio_at(env, i, cached.executor.gripper_open(i), k),
+                                   last_status=statuses[i]))
+        return out
+
+    # -- rollout videos (only recorded episodes call these) ---------------------------
+    def render_frame(self) -> np.ndarray:
+        """The current scene from the fixed video camera :data:`VIDEO_CAMERA` (HxWx3 uint8).
+
+        Goal markers hidden from the observation cameras are shown, as ManiSkill's own
+        render does; they are hidden again afterwards so observations stay unchanged.
+        """
+        if self._current is None:
+            raise LexibenchError("maniskill simulator: render_frame() before reset()")
+        env = self._current.env
+        try:
+            image = env.render_rgb_array(VIDEO_CAMERA)
+        finally:
+            for obj in env._hidden_objects:
+                obj.hide_visual()
+        self.frames_rendered += 1
+        return np.ascontiguousarray(_np(image)[0, ..., :3], dtype=np.uint8)
+
+    def set_frame_sink(self, sink) -> None:
+        """Give ``sink`` a frame every :attr:`video_every` physics steps of each keyframe."""
+        self._frame_sink = sink
+
+    def _execute_sampled(self, action: KeyframeAction):
+        """Execute like the executor does, rendering a video frame every few physics steps.
+
+        The executor's per-step method is wrapped on this instance for this keyframe only,
+        so episodes that are not recorded run the unwrapped code.
+        """
+        executor = self._current.executor
+        inner = executor._step
+        count = [0]
+
+        def sampled_step(arm_qpos):
+            inner(arm_qpos)
+            count[0] += 1
+            if count[0] % self.video_every == 0 and self._frame_sink is not None:
+                self._frame_sink(self.render_frame())
+
+        executor._step = sampled_step
+        try:
+            return executor.execute(action)
+        finally:
+            del executor._step  # back to the class's method
 
     def observe(self, last_status: ExecutionStatus | None = None) -> Observation:
         """Render the cameras once and build the observation of the current state."""
@@ -237,13 +415,15 @@ class ManiSkillSimulator(Simulator):
 
     def close(self) -> None:
         """Close every cached env."""
-        for cached in self._envs.values():
+        for cached in [*self._envs.values(), *self._batch_envs.values()]:
             try:
                 cached.env.close()
             except Exception:  # closing is best effort; a dead renderer must not mask results
                 pass
         self._envs.clear()
+        self._batch_envs.clear()
         self._current = None
+        self._batch = None
 
     # -- privileged access (scripted experts) ---------------------------------------
     @property
@@ -276,8 +456,10 @@ class ManiSkillSimulator(Simulator):
         return self._keyframe
 
     def describe(self) -> dict[str, Any]:
-        """Configuration for the run manifest."""
+        """Configuration for the run manifest (``num_envs`` only where batching is on)."""
+        batched = {"num_envs": self.num_envs} if self.num_envs > 1 else {}
         return {
+            **batched,
             "simulator": self.name,
             "image_size": self.image_size,
             "cameras": list(self.cameras),
@@ -290,6 +472,77 @@ class ManiSkillSimulator(Simulator):
 
 def _np(x: Any) -> np.ndarray:
     return x.detach().cpu().numpy() if hasattr(x, "detach") else np.asarray(x)
+
+
+_VIDEO_SUBCLASSES: dict[tuple, type] = {}
+
+
+def _with_video_camera(env_cls: type, size: Sequence[int]) -> type:
+    """A subclass of ``env_cls`` whose only human render camera is the video camera.
+
+    It replaces the env's own render camera (ManiSkill envs define one, 512x512, posed
+    per task), so every task's video has the same view and no env gains a camera.
+    """
+    key = (env_cls, tuple(size))
+    if key not in _VIDEO_SUBCLASSES:
+        width, height = (int(v) for v in size)
+
+        def _default_human_render_camera_configs(self):
+            from mani_skill.sensors.camera import CameraConfig
+            from mani_skill.utils import sapien_utils
+
+            pose = sapien_utils.look_at(eye=VIDEO_VIEW["eye"], target=VIDEO_VIEW["target"])
+            return [CameraConfig(VIDEO_CAMERA, pose, width, height, float(VIDEO_VIEW["fov"]), 0.01, 10.0)]
+
+        _VIDEO_SUBCLASSES[key] = type(env_cls.__name__, (env_cls,), {
+            "_default_human_render_camera_configs": property(_default_human_render_camera_configs),
+            "__module__": env_cls.__module__,
+        })
+    return _VIDEO_SUBCLASSES[key]
+
+
+def _resolve_num_envs(sim_backend: str, num_envs: Any) -> int:
+    """Validate ``num_envs`` and check CUDA for the batched GPU path (see the class docstring)."""
+    if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or int(num_envs) < 1:
+        raise LexibenchError(f"maniskill simulator: num_envs must be an integer >= 1, not {num_envs!r}")
+    num_envs = int(num_envs)
+    if sim_backend == "cpu" and num_envs > 1:
+        raise LexibenchError(f"maniskill simulator: num_envs={num_envs} needs sim_backend=gpu "
+                             "(ManiSkill runs one env per process on the CPU backend)")
+    if sim_backend != "gpu" and num_envs == 1:
+        return 1  # the serial path; CUDA is looked for only when an env is built
+    import torch
+
+    if torch.cuda.is_available():
+        return num_envs
+    if sim_backend == "auto":
+        import warnings
+
+        warnings.warn(f"maniskill simulator: num_envs={num_envs} needs CUDA, which is not available here; "
+                      "running one env at a time (num_envs=1)", RuntimeWarning, stacklevel=3)
+        return 1
+    asked = f"sim_backend={sim_backend}" + (f", num_envs={num_envs}" if num_envs > 1 else "")
+    raise LexibenchError(f"maniskill simulator: the batched GPU path ({asked}) needs CUDA, which is not "
+                         "available here; use sim_backend=cpu (or auto) with num_envs=1")
+
+
+def _batchable(env_id: str) -> bool:
+    """Whether ``env_id``'s sub-scenes each keep their own state, success and instruction.
+
+    :class:`.tasks.scene.LexiTableEnv` tasks place objects with one pose for every
+    sub-scene, return one success flag and keep the episode's variation in Python
+    attributes; envs with ``instruction_fields`` name one variation per env. ManiSkill's
+    own tasks (and thin subclasses of them, like ``LexiPickCube-v1``) are batched.
+    """
+    import mani_skill.envs  # noqa: F401
+    from mani_skill.utils.registration import REGISTERED_ENVS
+
+    from .tasks.scene import LexiTableEnv
+
+    spec = REGISTERED_ENVS.get(env_id)
+    if spec is None:
+        return False
+    return not issubclass(spec.cls, LexiTableEnv) and not hasattr(spec.cls, "instruction_fields")
 
 
 def _missing_assets(env_id: str) -> list[str]:
