@@ -15,3 +15,27 @@ def register_commands(cli):
     from .commands_vqaa import attach as attach_vqaa  # VQAA: `train codebook`, `analyze codebook`
 
     attach_vqaa(cli)
+    __import__("lexibench_plugins.lexicon.dataset.commands", fromlist=["attach"]).attach(cli)  # AtomAction dataset
+    __import__("lexibench_plugins.lexicon.dataset.commands_segment", fromlist=["attach"]).attach(cli)  # dataset segment-eval
+    __import__("lexibench_plugins.lexicon.commands_adapter", fromlist=["attach"]).attach(cli)  # train adapter
+
+
+@hookimpl
+def register_wrappers(register):
+    """Register the LexiconVLA wrapper (``lexiconvla``, the CLI's default; ``lexicon`` is the same)."""
+    register("lexiconvla", _lexiconvla, "LexiconVLA: planner + scene-aware adapter codes + backbone (Algorithm 1)")
+    register("lexicon", _lexiconvla, "alias of lexiconvla")
+
+
+@hookimpl
+def prepare_arms(arms, suite, profile, progress):
+    """Build the demos, dataset, codebooks, adapters and policies the arms need (cached; see pipeline.py)."""
+    from .pipeline import prepare_arms as prepare
+
+    return prepare(arms, suite, profile, progress)
+
+
+def _lexiconvla(**options):
+    from .wrapper import LexiconVLAWrapper
+
+    return LexiconVLAWrapper(**options)
