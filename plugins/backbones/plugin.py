@@ -12,9 +12,32 @@ from lexibench.hookspecs import hookimpl
 def register_backbones(register):
     """Register the trainable keyframe backbones."""
     # --- each backbone registers here (one line each, lazy factories) ---
+    # Every entry of registry.BACKBONE_MODULES (rvt, rvt2, ...) is registered; its factory
+    # loads the checkpoint (default: the newest one `train policy` wrote for the suite).
+    from .registry import BACKBONE_MODULES
+
+    for name, (_module, description) in sorted(BACKBONE_MODULES.items()):
+        register(name, _factory(name), description)
+
+
+def _factory(name):
+    """A lazy factory: the policy module (and torch) load only when the backbone is built."""
+
+    def factory(**options):
+        from .policy import make_factory
+
+        return make_factory(name)(**options)
+
+    return factory
 
 
 @hookimpl
 def register_commands(cli):
     """Attach the backbones' click commands (``train policy``) to the ``lexibench`` group."""
     # --- the training command is attached here ---
+    from .commands import attach
+
+    attach(cli)
+    from .bridgevla_pretrain import attach as attach_heatmap_pretraining  # BridgeVLA: `train heatmaps`
+
+    attach_heatmap_pretraining(cli)

@@ -288,7 +288,7 @@ def probe(config: ProbeConfig, run_dir: str | Path, registry=None, progress=None
                 base = {"arm": arm.name, "task": task.name, "split": task.split, "demo": d_index,
                         "env_seed": int(demo.env_seed), "seed": 0, "episode": d_index}
                 if config.full_task and f"{task.name}/demo{d_index}/full" not in done:
-                    key = EpisodeKey(suite.name, task.name, 0, d_index)
+                    key = EpisodeKey(task.name, 0, d_index)
                     if oracle:
                         rec = {"kind": "full", "success": bool(demo.success), "keyframes": len(demo.phases),
                                "reason": "success" if demo.success else "timeout", "note": "the expert's own demo"}

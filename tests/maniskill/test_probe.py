@@ -126,3 +126,39 @@ def test_oracle_solves_every_atom_and_holding_still_fails(stack_demo):
     idle = [run_atomic(sim, still, task, demo, s, "hold", 1, oracle=False) for s, p in enumerate(demo.phases)
             if p in ("grasp", "lift", "place")]
     assert idle and not any(r["success"] for r in idle)
+
+
+@pytest.mark.slow
+def test_probe_command_end_to_end_and_resume(tmp_path):
+    """`lexibench probe` with the oracle on one task: every valid atom passes, records resume, the
+    table and picture are written; `random` on the same demos solves (almost) nothing."""
+    import json
+
+    from ..helpers import lexibench
+
+    def probe_args(backbone, out):
+        return ["probe", "--backbone", backbone, "--tasks", "close_drawer", "--demos", "1", "--out", str(out),
+                "--sim-option", "cameras=[front,wrist]", "--sim-option", "image_size=32"]
+
+    out = tmp_path / "probe-expert"
+    args = probe_args("expert", out)
+    r = lexibench(*args)
+    assert r.returncode == 0, r.stderr
+    records = [json.loads(x) for x in (out / "episodes.jsonl").read_text().splitlines()]
+    atoms = [x for x in records if x["kind"] == "atomic"]
+    assert [x["label"] for x in atoms] == ["approach", "approach", "push"]
+    assert all(x["handoff"]["valid"] and x["success"] for x in atoms)
+    assert [x["kind"] for x in records].count("full") == 1
+    assert "close_drawer" in r.stdout and "100.0 / 100.0" in r.stdout
+    assert (out / "probe.png").stat().st_size > 0
+    r2 = lexibench(*args)  # resume: nothing left to run, the same records
+    assert r2.returncode == 0 and len((out / "episodes.jsonl").read_text().splitlines()) == len(records)
+    rnd = tmp_path / "probe-random"
+    r3 = lexibench(*probe_args("random", rnd))
+    assert r3.returncode == 0, r3.stderr
+    # the validation demos are the same (same derived seeds); random solves no push
+    rnd_atoms = [json.loads(x) for x in (rnd / "episodes.jsonl").read_text().splitlines()]
+    assert [x["env_seed"] for x in rnd_atoms] == [x["env_seed"] for x in records]
+    assert not any(x["success"] for x in rnd_atoms if x.get("label") == "push")
+    table = lexibench("probe-table", str(out), str(rnd))
+    assert table.returncode == 0 and "expert" in table.stdout and "random" in table.stdout

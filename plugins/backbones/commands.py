@@ -1,0 +1,136 @@
+"""``lexibench train policy``: train a keyframe backbone on a suite's demos."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from pathlib import Path
+
+import click
+
+
+def _default_demos() -> str:
+    return os.environ.get("LEXIBENCH_DEMOS", "demos/atomaction")
+
+
+@click.command("policy")
+@click.option("--backbone", required=True, help="Trainable backbone (rvt, rvt2, ...).")
+@click.option("--suite", "suite_name", default="seen", show_default=True, help="Suite whose tasks to train on.")
+@click.option("--demos", "demos_dir", default=None,
+              help="Directory of <task>.h5 demo files [default: $LEXIBENCH_DEMOS or demos/atomaction].")
+@click.option("--per-task", type=click.IntRange(min=1), default=None, help="Demos per task (default: all).")
+@click.option("--steps", type=click.IntRange(min=1), default=None, help="Optimizer steps (cosine learning-rate decay).")
+@click.option("--minutes", type=click.FloatRange(min=0.01), default=None, help="Training time budget (LR decays by elapsed time; use --steps to compare arms).")
+@click.option("--out", "out_dir", type=click.Path(file_okay=False), default=None,
+              help="Checkpoint directory [default: artifacts/policies/<backbone>/<suite>-<hash>].")
+@click.option("--resume", is_flag=True, help="Continue the checkpoint in the output directory.")
+@click.option("--subtask-codes", is_flag=True,
+              help="Train the LexiconVLA arm: subtask instructions + frozen VQAA codes through the injector.")
+@click.option("--lexicon", "lexicon_dir", default="results/vqaa/default", show_default=True,
+              help="Frozen lexicon checkpoint for --subtask-codes.")
+@click.option("--codes", "codes_file", type=click.Path(dir_okay=False), default=None,
+              help="Precomputed per-sample codes (.npz) for --subtask-codes instead of running the lexicon.")
+@click.option("--subtask-only", is_flag=True, help="With --subtask-codes: the subtask-only control (no codes).")
+@click.option("--batch-size", type=click.IntRange(min=1), default=16, show_default=True)
+@click.option("--lr", type=click.FloatRange(min=0, min_open=True), default=5e-4, show_default=True)
+@click.option("--seed", type=int, default=0, show_default=True, help="Sample order, augmentation and init seed.")
+@click.option("--no-augment", is_flag=True, help="Disable SE(3) augmentation.")
+@click.option("--option", "options", multiple=True, metavar="KEY=VALUE", help="Backbone config override (repeatable).")
+@click.option("--threads", type=click.IntRange(min=1), default=1, show_default=True, help="torch threads.")
+@click.option("--quiet", is_flag=True, help="No progress bar.")
+def train_policy(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, resume, subtask_codes,
+                 lexicon_dir, codes_file, subtask_only, batch_size, lr, seed, no_augment, options, threads, quiet):
+    """Train a keyframe backbone on the suite's demos (resumable; checkpoints in safetensors)."""
+    from lexibench.cli import _options
+    from lexibench.errors import LexibenchError
+
+    try:
+        _train(backbone, suite_name, demos_dir or _default_demos(), per_task, steps, minutes, out_dir, resume,
+               subtask_codes, lexicon_dir, codes_file, subtask_only, batch_size, lr, seed, not no_augment,
+               _options(None, None, options), threads, quiet)
+    except LexibenchError as exc:
+        raise click.ClickException(str(exc)) from None
+
+
+def _train(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, resume, subtask_codes, lexicon_dir,
+           codes_file, subtask_only, batch_size, lr, seed, augment, overrides, threads, quiet):
+    from dataclasses import asdict, fields, replace
+
+    import torch
+
+    from lexibench.errors import LexibenchError
+    from lexibench.suite import resolve_suite
+
+    from . import registry
+    from .codes import lexicon_conditioning, load_codes_file, subtask_conditioning
+    from .injector import InjectorConfig
+    from .language import encode
+    from .policy import policies_dir
+    from .samples import artifacts_root, build_samples, demo_files
+    from .training import TrainOptions, read_meta, train
+
+    torch.set_num_threads(threads)
+    if steps is None and minutes is None:
+        raise LexibenchError("give a training budget: --steps N or --minutes M")
+    if steps is not None and minutes is not None:
+        raise LexibenchError("give one training budget, --steps or --minutes, not both")
+    if (subtask_only or codes_file) and not subtask_codes:
+        raise LexibenchError("--subtask-only and --codes go with --subtask-codes")
+    cls = registry.model_class(backbone)
+    cfg = cls.config_cls()
+    known = {f.name for f in fields(cfg)}
+    bad = sorted(set(overrides) - known)
+    if bad:
+        raise LexibenchError(f"unknown {backbone} option(s) {bad}; known: {sorted(known)}")
+    try:
+        cfg = replace(cfg, **{k: tuple(v) if isinstance(v, list) else v for k, v in overrides.items()})
+    except (TypeError, ValueError) as exc:
+        raise LexibenchError(f"bad {backbone} option: {exc}") from None
+    suite = resolve_suite(suite_name)
+    files, missing = demo_files(demos_dir, [t.name for t in suite.tasks])
+    log = (lambda s: None) if quiet else click.echo
+    if not files:
+        raise LexibenchError(f"no demo files for suite {suite.name!r} in {demos_dir} (expected <task>.h5)")
+    if missing:
+        click.echo(f"warning: no demos for {len(missing)} task(s) of {suite.name}: {', '.join(missing)}", err=True)
+    cache = artifacts_root() / "cache" / "backbone-samples"
+    samples = build_samples(files, cfg.cameras, cfg.num_points, per_task, cache, log)
+    lang = encode(samples.instructions, cache / "text-embeddings.npz")
+    opts = TrainOptions(steps=steps, minutes=minutes, batch_size=batch_size, lr=lr, seed=seed, augment=augment,
+                        threads=threads)
+    injector, conditioning = None, None
+    if subtask_codes:
+        conditioning = subtask_conditioning(samples)
+        if not subtask_only:
+            conditioning = (load_codes_file(codes_file, samples, conditioning) if codes_file
+                            else lexicon_conditioning(samples, lexicon_dir, conditioning))
+        g, d = conditioning.global_codes, conditioning.detail_codes
+        dim = int(g.shape[-1]) if g is not None else (int(d.shape[-1]) if d is not None else 1)
+        injector = InjectorConfig(code_dim=dim, num_detail=int(d.shape[1]) if d is not None else 1,
+                                  use_global=g is not None, use_history=g is not None, use_detail=d is not None)
+    ident = json.dumps({"samples": samples.meta.get("key"), "config": cfg.to_dict(),
+                        "injector": asdict(injector) if injector else None, "seed": seed, "batch": batch_size,
+                        "lr": lr, "augment": augment, "codes": Path(codes_file).name if codes_file else None},
+                       sort_keys=True)
+    digest = hashlib.sha256(ident.encode()).hexdigest()[:10]
+    out = Path(out_dir) if out_dir else policies_dir(backbone) / f"{suite.name}-{digest}"
+    if resume and (out / "checkpoint.json").exists():
+        read_meta(out)  # a corrupt checkpoint fails here with one line
+    extra = {"train": {"suite": suite.name, "demos": str(demos_dir), "per_task": per_task,
+                       "demos_per_task": samples.meta.get("demos_per_task"), "key": samples.meta.get("key"),
+                       "subtask_codes": bool(subtask_codes), "subtask_only": bool(subtask_only),
+                       "missing_tasks": missing}}
+    log(f"training {backbone} on {len(samples)} samples ({len(samples.tasks)} tasks) -> {out}")
+    meta = train(backbone, samples, cfg, out, opts, injector=injector, conditioning=conditioning, lang=lang,
+                 resume=resume, extra_meta=extra, progress=not quiet, log=log)
+    t = meta["train"]
+    click.echo(f"trained {backbone}: {t['step']} steps in {t['elapsed_s']:.0f} s, {t['samples']} samples, "
+               f"{t['parameters']} parameters -> {out}")
+
+
+def attach(cli) -> None:
+    """Add ``train policy`` to the shared ``train`` group."""
+    from lexibench.cli import ensure_group
+
+    ensure_group(cli, "train", "Train codebooks, adapters and policies.").add_command(train_policy)

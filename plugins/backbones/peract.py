@@ -1,0 +1,102 @@
+"""PerAct-style backbone (``peract``): voxel grid, 3D patches, Perceiver latents, voxel Q-values.
+
+The model (:mod:`.peract_net`) follows PerAct (Shridhar et al. 2022) at CPU scale: the
+fused point cloud becomes a ``grid``^3 voxel grid (10 channels per voxel: mean xyz, mean
+rgb, occupancy, voxel coordinates) over the workspace box, a 3D conv stem and 4^3 patch
+embedding give 512 voxel tokens, Perceiver latents cross-attend to the voxel tokens, the
+instruction's MiniLM token embeddings and a proprio token, a latent self-attention stack
+follows, the voxel tokens read the latents back and are upsampled to a Q-value per voxel.
+Translation = the best voxel (cross-entropy over the whole grid, PerAct's one-hot
+target) plus a sub-voxel offset (CPU-scale addition, see :mod:`.peract_net`); rotation
+(72 bins x 3 Euler axes, independent as in PerAct), gripper open and ignore-collisions
+come from the max-pooled latents and decoded voxel features.
+
+Deviations (and what restores them): grid 32^3 over a 0.70 x 0.90 x 0.605 m box instead of
+100^3 over a 1 m cube (``--option grid=100`` with a cubic ``voxel_bounds``, at ~30x the
+compute); 128 latents x 128 (PerAct: 2048 x 512) and 4 latent layers (6); MiniLM tokens
+instead of CLIP's; PerAct's own voxel-space augmentation is replaced by the shared SE(3)
+augmentation of the point cloud (same ranges).
+"""
+
+from __future__ import annotations
+
+from typing import Any, Mapping
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from .base import KeyframeBackbone
+from .bridgevla import text_tokens
+from .peract_net import PerActConfig, PerActNet, voxel_centres, voxelize
+
+__all__ = ["PerActConfig", "PerActBackbone", "MODEL_CLASS", "target_voxels"]
+
+
+def target_voxels(pos: torch.Tensor, bounds, grid: int) -> tuple[torch.Tensor, torch.Tensor]:
+    """Flat voxel indices (B,) of world points (B, 3) and their sub-voxel offsets (B, 3) in
+    voxel units, in [-0.5, 0.5] (points outside the box are clamped onto its border voxels)."""
+    lo = torch.tensor(bounds[0], dtype=torch.float32)
+    hi = torch.tensor(bounds[1], dtype=torch.float32)
+    cont = (pos.float() - lo) / (hi - lo) * grid
+    idx = torch.clamp(cont.floor().long(), 0, grid - 1)
+    offset = torch.clamp(cont - idx.float() - 0.5, -0.5, 0.5)
+    flat = (idx[:, 0] * grid + idx[:, 1]) * grid + idx[:, 2]
+    return flat, offset
+
+
+class PerActBackbone(KeyframeBackbone):
+    """The ``peract`` backbone (see the module docstring)."""
+
+    name = "peract"
+    config_cls = PerActConfig
+
+    def __init__(self, config: PerActConfig, injector=None):
+        super().__init__(config, injector)
+        self.net = PerActNet(config)
+        lo, hi = np.asarray(config.voxel_bounds[0], np.float32), np.asarray(config.voxel_bounds[1], np.float32)
+        self.register_buffer("voxel_size", torch.from_numpy((hi - lo) / config.grid), persistent=False)
+        self.register_buffer("centres", torch.from_numpy(
+            voxel_centres(config.voxel_bounds, config.grid).reshape(-1, 3).astype(np.float32)), persistent=False)
+        self.build_injector(config.dim)
+
+    def _voxels(self, batch: Mapping[str, Any]) -> torch.Tensor:
+        pts, mask = batch["points"], batch["point_mask"].bool()
+        return torch.stack([voxelize(pts[i][mask[i]], self.config.voxel_bounds, self.config.grid)
+                            for i in range(pts.shape[0])])
+
+    def forward(self, batch: Mapping[str, Any]) -> dict[str, torch.Tensor]:
+        """Voxel logits, offsets and discrete logits of a batch."""
+        text, pad = text_tokens(batch, self.config.max_text_tokens, self.config.text)
+        hook = (lambda t: self.inject_tokens(t, batch)) if self.injection_active(batch) else None
+        out = self.net(self._voxels(batch), text, pad, batch["proprio"].float(), token_hook=hook)
+        return {"q": out["q"], "offset": out["offset"], "rot_logits": out["rot"], "grip_logits": out["grip"],
+                "coll_logits": out["coll"]}
+
+    def compute_loss(self, batch: Mapping[str, Any], out: Mapping[str, torch.Tensor]):
+        """CE over the grid + offset L1 at the target voxel + rotation/gripper/collision CE."""
+        cfg = self.config
+        flat, offset = target_voxels(batch["target_pos"], cfg.voxel_bounds, cfg.grid)
+        trans = F.cross_entropy(out["q"], flat)
+        b = flat.shape[0]
+        off = out["offset"][torch.arange(b), :, flat]  # (B, 3)
+        off_loss = (off - offset).abs().sum(-1).mean() if cfg.offset_head else torch.zeros(())
+        rot = sum(F.cross_entropy(out["rot_logits"][:, i], batch["target_rot_bins"][:, i].long()) for i in range(3))
+        grip = F.cross_entropy(out["grip_logits"], batch["target_grip"].long())
+        coll = F.cross_entropy(out["coll_logits"], batch["target_coll"].long())
+        parts = {"trans": trans, "offset": off_loss, "rot": rot, "grip": grip, "coll": coll}
+        return trans + off_loss + rot + grip + coll, {k: float(v.detach()) for k, v in parts.items()}
+
+    @torch.no_grad()
+    def predict(self, batch: Mapping[str, Any]) -> dict[str, torch.Tensor]:
+        """The best voxel's centre (+ offset), the best rotation bins, gripper, collision."""
+        out = self.forward(batch)
+        best = out["q"].argmax(-1)
+        b = best.shape[0]
+        pos = self.centres[best] + out["offset"][torch.arange(b), :, best] * self.voxel_size
+        return {"position": pos, "rot_bins": out["rot_logits"].argmax(-1),
+                "gripper_open": out["grip_logits"].argmax(-1) == 1,
+                "ignore_collisions": out["coll_logits"].argmax(-1) == 1}
+
+
+MODEL_CLASS = PerActBackbone

@@ -1,0 +1,1 @@
+"""Tests of the trainable keyframe backbones (plugins/backbones)."""
