@@ -8,7 +8,7 @@ milliseconds per keyframe (one observation, ``predict``). Both are reported in w
 and in process CPU time: on a shared machine the wall-clock numbers depend on the load,
 the CPU-time ones much less.
 
-    nice -n 10 .venv/bin/python scripts/bench_backbones.py [--backbones rvt rvt2] [--steps 6] [--json out.json]
+    nice -n 10 .venv/bin/python benchmarks/bench_backbones.py [--backbones rvt rvt2] [--steps 6] [--json out.json]
 """
 
 from __future__ import annotations

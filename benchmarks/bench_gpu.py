@@ -15,7 +15,7 @@ JSON file (atomically). Refuses in one line, exit status 2, where CUDA is not av
 
 Usage (about 1-3 minutes on one H100 with the defaults)::
 
-    .venv/bin/python scripts/bench_gpu.py --task PickCube-v1 --num-envs 8 --episodes 16 \\
+    .venv/bin/python benchmarks/bench_gpu.py --task PickCube-v1 --num-envs 8 --episodes 16 \\
         --out bench_gpu.json
 """
 
