@@ -40,7 +40,7 @@ def test_defaults_follow_the_paper():
     (_with(episodes=0), "episodes", "at least 1"),
     (_with(seeds=[0, 0]), "seeds", "duplicates"),
     (_with(seeds=[-1]), "seeds[0]", "non-negative"),
-    (_with(task_split="train"), "tasks[0].split", "'seen' or 'unseen'"),
+    (_with(task_split="train"), "tasks[0].split", "one of seen, unseen, extra"),
     (_with(task_max_keyframes=0), "tasks[0].max_keyframes", "at least 1"),
     (_with(tasks=[]), "tasks", "at least one task"),
     (_with(tasks=GOOD["tasks"] * 2), "tasks[1].name", "duplicate task"),
