@@ -416,13 +416,8 @@ class Pipeline:
             if kind != "base":
                 conditioning = subtask_conditioning(samples)
                 if kind == "codes":
-                    from .dataset import normalize
-
-                    if callable(getattr(normalize, "segment_features", None)):
-                        conditioning = lexicon_conditioning(samples, lexicon_dir, conditioning)
-                    else:
-                        g, d = write_sample_codes(samples, lexicon_dir, out / "codes.npz")
-                        conditioning.global_codes, conditioning.detail_codes = g, d
+                    conditioning = lexicon_conditioning(samples, lexicon_dir, conditioning)
+                    write_sample_codes(samples, conditioning, out / "codes.npz")
                 g, d = conditioning.global_codes, conditioning.detail_codes
                 dim = int(g.shape[-1]) if g is not None else (int(d.shape[-1]) if d is not None else 1)
                 injector = InjectorConfig(code_dim=dim, num_detail=int(d.shape[1]) if d is not None else 1,
@@ -452,61 +447,23 @@ class Pipeline:
         return step.dir / "model"
 
 
-def write_sample_codes(samples: Any, lexicon_dir: Path, path: Path, batch_size: int = 64) -> tuple[Any, Any]:
-    """The frozen codes of every policy training sample: ``(global (S, d_c) | None, detail (S, N_d, d_c) | None)``,
-    also written to ``path`` (``.npz`` with the sample set's key, for provenance).
-
-    A sample's code is what the frozen VQAA encoder assigns to the demo segment its keyframe
-    executes (``phase_starts[k] .. keyframe_ends[k]``, both inclusive, as the dataset cuts
-    segments), featurized with the codebook's own normalization statistics. This is what
-    ``backbones.codes.lexicon_conditioning`` computes once the dataset module offers
-    ``normalize.segment_features``; until then the pipeline computes it here.
+def write_sample_codes(samples: Any, conditioning: Any, path: Path) -> None:
+    """Write the frozen codes of every policy training sample to ``path`` (``.npz`` with the
+    sample set's key, for provenance): ``global_codes`` (S, d_c) and ``detail_codes``
+    (S, N_d, d_c) as ``backbones.codes.lexicon_conditioning`` computed them (the VQAA code of
+    the demo segment each sample's keyframe executes).
     """
     import numpy as np
 
-    from lexibench_plugins.maniskill.demos import load_demos
-
-    from .dataset.normalize import Normalizer, load_stats
-    from .vqaa.api import FrozenLexicon
-
-    lex = FrozenLexicon.load(lexicon_dir)
-    stats = lex.normalization
-    if isinstance(stats, (str, Path)):
-        stats = load_stats(stats)
-    if not isinstance(stats, Mapping):
-        raise LexibenchError(f"the codebook at {lexicon_dir} records no normalization statistics")
-    featurize = Normalizer(stats)
-    demos: list[Any] = []
-    per = samples.meta.get("per_task")
-    for f in samples.meta.get("files", []):
-        ds = load_demos(f)
-        demos.extend(ds[:per] if per else ds)
-    segs = []
-    for demo_id, k in zip(samples.demo_id, samples.keyframe):
-        d = demos[int(demo_id)]
-        s, e = int(d.phase_starts[int(k)]), int(d.keyframe_ends[int(k)])
-        segs.append(np.asarray(featurize({n: a[s:e + 1] for n, a in d.state.items()}), np.float32))
-    g_all, d_all = [], []
-    for i in range(0, len(segs), batch_size):
-        chunk = segs[i:i + batch_size]
-        t = max(len(x) for x in chunk)
-        x = np.zeros((len(chunk), t, chunk[0].shape[1]), np.float32)
-        m = np.zeros((len(chunk), t), bool)
-        for j, seg in enumerate(chunk):
-            x[j, :len(seg)], m[j, :len(seg)] = seg, True
-        _, _, g, dc = lex.encode({"x": x, "mask": m})
-        g_all.append(None if g is None else g.numpy())
-        d_all.append(None if dc is None else dc.numpy())
     arrays: dict[str, Any] = {"key": np.asarray(str(samples.meta.get("key")))}
     # a codebook ablated away (no-global / no-detail) is left out of the file: the policy gets no such input
-    if g_all[0] is not None:
-        arrays["global_codes"] = np.concatenate(g_all)
-    if d_all[0] is not None:
-        arrays["detail_codes"] = np.concatenate(d_all)
+    if conditioning.global_codes is not None:
+        arrays["global_codes"] = conditioning.global_codes
+    if conditioning.detail_codes is not None:
+        arrays["detail_codes"] = conditioning.detail_codes
     tmp = path.with_name(path.stem + ".tmp.npz")
     np.savez(tmp, **arrays)
     os.replace(tmp, path)
-    return arrays.get("global_codes"), arrays.get("detail_codes")
 
 
 def trainable_backbones() -> set[str]:

@@ -24,7 +24,6 @@ import http.client
 import io
 import json
 import logging
-import os
 import socket
 import time
 import urllib.error
@@ -33,6 +32,7 @@ from typing import Any, Mapping, Sequence
 
 from lexibench.errors import LexibenchError
 from lexibench.interfaces import Decision, EpisodeContext, MonitorDecision, Observation, Planner, Subtask
+from lexibench_plugins.lexicon.dataset.llm import _env  # the first set variable of several (shared with the describer)
 
 from .prompts import (ReplyError, monitor_system_prompt, monitor_user_prompt, parse_monitor_reply,
                       parse_plan_reply, plan_system_prompt, plan_user_prompt)
@@ -55,14 +55,6 @@ def image_data_uri(rgb: Any) -> str:
     buf = io.BytesIO()
     Image.fromarray(np.asarray(rgb, dtype=np.uint8)).save(buf, format="PNG")
     return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
-
-
-def _env(*names: str) -> str | None:
-    for n in names:
-        v = os.environ.get(n)
-        if v:
-            return v
-    return None
 
 
 class OpenAIPlanner(Planner):
