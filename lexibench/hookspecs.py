@@ -23,6 +23,18 @@ def register_backbones(register):
 
 
 @hookspec
+def register_keyframe_models(register):
+    """Register trainable keyframe models for ``lexibench train policy`` (backbones plugin).
+
+    ``register(name, model, description="")``: ``model`` is a
+    ``lexibench_plugins.backbones.base.KeyframeBackbone`` subclass, or the import path
+    ``"package.module:ClassName"`` of one (loaded only when the model is trained or run).
+    The backbones plugin then registers a backbone ``name`` that loads its checkpoints, so
+    ``lexibench run --backbone name`` works like it does for rvt. See CONTRIBUTING.md.
+    """
+
+
+@hookspec
 def register_planners(register):
     """Register planners (PLAN and MONITOR). Factories return a :class:`lexibench.interfaces.Planner`."""
 

@@ -67,8 +67,8 @@ def test_every_hook_is_documented_and_exercised():
     import lexibench.hookspecs as hs
 
     hooks = [n for n in dir(hs) if n.startswith("register_")]
-    assert hooks == ["register_backbones", "register_commands", "register_planners", "register_simulators",
-                     "register_wrappers"]
+    assert hooks == ["register_backbones", "register_commands", "register_keyframe_models", "register_planners",
+                     "register_simulators", "register_wrappers"]
     for n in hooks:
         assert getattr(hs, n).__doc__, n
 

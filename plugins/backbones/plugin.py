@@ -12,11 +12,12 @@ from lexibench.hookspecs import hookimpl
 def register_backbones(register):
     """Register the trainable keyframe backbones."""
     # --- each backbone registers here (one line each, lazy factories) ---
-    # Every entry of registry.BACKBONE_MODULES (rvt, rvt2, ...) is registered; its factory
-    # loads the checkpoint (default: the newest one `train policy` wrote for the suite).
-    from .registry import BACKBONE_MODULES
+    # Every trainable model (the built-ins of registry.BACKBONE_MODULES and the models other
+    # packages add with register_keyframe_models) is registered; its factory loads the
+    # checkpoint (default: the newest one `train policy` wrote for the suite).
+    from .registry import descriptions
 
-    for name, (_module, description) in sorted(BACKBONE_MODULES.items()):
+    for name, description in sorted(descriptions().items()):
         register(name, _factory(name), description)
 
 
