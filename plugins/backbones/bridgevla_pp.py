@@ -14,9 +14,9 @@ zoom stages. Order is carried by a learned age embedding (1 = the previous keyfr
 - Training: a memory bank stores, per training sample, the (detached) summary the model
   computed the last time it saw that sample; a sample's memory is the bank entries of the
   same demo's previous keyframes (``samples.history_indices``). Entries not yet computed are
-  masked out. The bank needs the sample identities: the training loop's
-  ``model.bind_samples(samples)`` and ``batch["sample_index"]`` (see
-  /work/briefs/h5_requests.md); without them the model trains with an empty memory. Bank
+  masked out. The bank needs the sample identities: the shared training loop calls
+  ``model.bind_samples(samples)`` and ``samples.make_batch`` puts ``batch["sample_index"]``;
+  without them the model trains with an empty memory. Bank
   entries lag the current weights (a standard memory-bank approximation); end-to-end
   training through earlier keyframes would remove that lag at K times the cost.
 """
@@ -113,10 +113,11 @@ class BridgeVLAPPBackbone(BridgeVLABackbone):
         d2 = 2 * self.config.dim
         summaries = torch.zeros(b, m, d2)
         valid = torch.zeros(b, m, dtype=torch.bool)
-        if training or "sample_index" in batch:
-            idx = batch.get("sample_index")
-            if idx is None or self._bank is None:
+        banked = self._bank is not None and batch.get("sample_index") is not None
+        if training or banked:  # training samples: the memory comes from the bank (if bound)
+            if not banked:
                 return self._tokens(summaries, valid)
+            idx = batch["sample_index"]
             prev = self._history[np.asarray(idx, dtype=np.int64)]  # (B, M) oldest first, -1 pads at the end
             for i in range(b):
                 p = [int(j) for j in prev[i] if j >= 0][-m:]
@@ -151,8 +152,8 @@ class BridgeVLAPPBackbone(BridgeVLABackbone):
         self._bank_filled[idx] = True
 
     def _after_predict(self, batch: Mapping[str, Any], out: Mapping[str, torch.Tensor]) -> None:
-        if "sample_index" in batch:
-            return
+        if self._bank is not None and batch.get("sample_index") is not None:
+            return  # a training sample, not a live episode
         for i, s in enumerate(self._slots(batch)):
             self._episode[s].append(out["summary"][i].detach().clone())
             del self._episode[s][:-self.config.memory_size]

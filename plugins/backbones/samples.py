@@ -420,6 +420,10 @@ def make_batch(samples: SampleSet, idx: np.ndarray, config: BackboneConfig, lang
         "target_rot_bins": torch.from_numpy(quat_to_bins(tgt_q)),
         "target_grip": torch.from_numpy(samples.target_gripper[idx].astype(np.int64)),
         "target_coll": torch.from_numpy(samples.target_collision[idx].astype(np.int64)),
+        # the strings behind ``lang`` (token-level text encoders) and the samples' identities
+        # (models with a per-sample memory bank, see ``bridgevla_pp``)
+        "instructions": [samples.instructions[int(i)] for i in samples.instruction_id[idx]],
+        "sample_index": torch.from_numpy(idx),
     }
     if conditioning is not None:
         c = conditioning
@@ -472,4 +476,5 @@ def observation_batch(observations: Sequence[Any], config: BackboneConfig, lang:
                                                    np.stack(fields["tcp_quaternion"]),
                                                    np.array(fields["keyframe"]), config)),
         "lang": torch.from_numpy(np.asarray(lang, dtype=np.float32).reshape(b, -1)),
+        "instructions": [str(o.instruction) for o in observations],
     }

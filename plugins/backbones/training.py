@@ -198,6 +198,8 @@ def train(name: str, samples: SampleSet, config: Any, out_dir: str | Path, optio
         log(f"resuming {out} at step {step} ({elapsed:.0f} s trained)")
     elif (out / "checkpoint.json").exists() and not resume:
         raise LexibenchError(f"{out} already holds a checkpoint; pass --resume to continue it or choose another --out")
+    if hasattr(model, "bind_samples"):  # models with a per-sample memory bank (bridgevla_pp)
+        model.bind_samples(samples)
     history = history_indices(samples, conditioning.max_history) if conditioning is not None else None
     meta_base = {
         "backbone": name, "config": model.config.to_dict(),

@@ -319,3 +319,15 @@ def test_heatmap_pretraining_loss_trains(synthetic, lang_table):
     before = float(m.pretrain_loss(b).detach())
     info = pretrain(m, data, steps=12, batch_size=4, lr=3e-3, log=lambda s: None)
     assert info["steps"] == 12 and float(m.pretrain_loss(b).detach()) < before
+
+
+def test_training_loop_fills_the_memory_bank(synthetic, lang_table, tmp_path):
+    """The shared loop binds the samples, so BridgeVLA++ trains with a non-empty memory."""
+    from lexibench_plugins.backbones.training import TrainOptions, load_checkpoint, train
+
+    cfg = _tiny("BridgeVLAPPConfig", memory_size=2)
+    train("bridgevla_pp", synthetic, cfg, tmp_path, TrainOptions(steps=6, batch_size=8, warmup_steps=1, save_every=0,
+                                                                augment=False),
+          lang=lang_table, progress=False, log=lambda s: None)
+    model, meta = load_checkpoint(tmp_path)
+    assert int(model.memory_steps) > 0  # steps with at least one remembered keyframe

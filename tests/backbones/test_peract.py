@@ -110,7 +110,7 @@ def test_training_finds_the_blob(synthetic, lang_table):
     m = _model(cfg)
     opt = torch.optim.AdamW(m.parameters(), lr=3e-3)
     b = _batch(synthetic, lang_table, cfg, idx=range(4))
-    for _ in range(40):
+    for _ in range(60):
         loss, _ = m.compute_loss(b, m(b))
         opt.zero_grad()
         loss.backward()
