@@ -58,7 +58,9 @@ def _dataset(dataset_dir: str | None, synthetic: bool, n: int, image_size: int, 
     if synthetic:
         ds = synthetic_segments(n=n, image_size=image_size, images=images, seed=seed)
         return ds, {"kind": "synthetic", "segments": n, "seed": seed}, dataset_normalization(ds)
-    ds = load_segments(dataset_dir, split=split)
+    # the loader reads (and resizes) the start/end images only when the model uses them (V3A);
+    # ``seed`` stays the loader's own: it fixes the train/val split, which must not move
+    ds = load_segments(dataset_dir, split=split, image_size=image_size, images=images)
     return ds, {"kind": "atomaction", "path": str(dataset_dir), "split": split}, dataset_normalization(ds)
 
 

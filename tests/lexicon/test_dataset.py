@@ -533,3 +533,17 @@ def test_build_from_real_demos(tmp_path):
     assert m["counts"]["demos"] == 2 and m["counts"]["samples"] > 0
     ds = AtomActionDataset(tmp_path / "ds", split="all", image_size=64)
     assert ds[0]["start_image"].shape == (3, 64, 64) and len(m["cameras"]) == 5
+
+
+@pytest.mark.slow
+def test_train_codebook_without_v3a_reads_no_images(built, tmp_path, monkeypatch):
+    """The no-v3a variant trains on trajectories alone: the loader never opens an image."""
+    from lexibench_plugins.lexicon.dataset.loader import AtomActionDataset
+
+    def no_images(self, *a, **k):
+        raise AssertionError("an image was read for a model without V3A")
+
+    monkeypatch.setattr(AtomActionDataset, "_image", no_images)
+    assert _exit_code(["train", "codebook", "--dataset", str(built["out"]), "--variant", "no-v3a", "--steps", "2",
+                       "--quiet", "--threads", "1", "--out", str(tmp_path / "ckpt")]) == 0
+    assert (tmp_path / "ckpt" / "checkpoint.json").is_file()
