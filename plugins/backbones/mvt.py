@@ -8,7 +8,7 @@ with its per-view token) emits the heatmap logits of its patch's pixels and a fe
 vector for the rotation/gripper head.
 
 RVT: 220^2 views, patch 11, 8 layers of width 1024 (about 36M parameters), convolutional
-upsampling. Here: 64^2 views, patch 8, width 128, 2 + 2 layers (about 1M parameters) and a
+upsampling. Here: 64^2 views, patch 8, width 96 (RVT) or 64 (RVT-2), 1 + 2 layers (0.6-0.85M parameters) and a
 pixel-shuffle decoder from the tokens, to train in minutes on a CPU.
 """
 
@@ -20,8 +20,26 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from .base import PROPRIO_DIM
-from .render import RENDER_CHANNELS
+from dataclasses import dataclass
+
+from .base import PROPRIO_DIM, BackboneConfig
+from .render import RENDER_CHANNELS, RVT_VIEWS
+
+
+@dataclass
+class MultiViewConfig(BackboneConfig):
+    """The multi-view transformer's fields, shared by RVT and RVT-2 (CPU-scale defaults)."""
+
+    views: tuple[str, ...] = RVT_VIEWS
+    resolution: int = 64
+    patch: int = 8
+    d_model: int = 96
+    heads: int = 4
+    view_layers: int = 1
+    cross_layers: int = 2
+    feat_channels: int = 32
+    head_hidden: int = 256
+    sigma: float = 1.5
 
 
 class MultiViewCore(nn.Module):
@@ -58,6 +76,12 @@ class MultiViewCore(nn.Module):
         self.heat = nn.Linear(2 * d_model, patch * patch)
         self.feat = nn.Linear(2 * d_model, feat_channels)
         self.feat_channels = feat_channels
+
+    @classmethod
+    def from_config(cls, c: MultiViewConfig, resolution: int | None = None, patch: int | None = None) -> "MultiViewCore":
+        """The core of config ``c`` (``resolution`` / ``patch`` default to the config's)."""
+        return cls(len(c.views), resolution or c.resolution, patch or c.patch, c.d_model, c.heads, c.view_layers,
+                   c.cross_layers, c.feat_channels, c.text_dim)
 
     def forward(self, images: torch.Tensor, lang: torch.Tensor, proprio: torch.Tensor,
                 inject: Callable[[torch.Tensor], tuple[torch.Tensor, int]] | None = None) -> dict[str, torch.Tensor]:

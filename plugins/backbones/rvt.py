@@ -19,27 +19,16 @@ from typing import Any, Mapping
 import torch
 from torch import nn
 
-from .base import PROPRIO_DIM, BackboneConfig, KeyframeBackbone, mlp, scene_cube
+from .base import PROPRIO_DIM, KeyframeBackbone, mlp, scene_cube
 from .heads import discrete_losses, gaussian_targets, heatmap_probs, recover_point, soft_cross_entropy
 from .injector import InjectorConfig
-from .mvt import MultiViewCore, heatmap_pooled_features
-from .render import RVT_VIEWS, ViewSet, render_views
+from .mvt import MultiViewConfig, MultiViewCore, heatmap_pooled_features
+from .render import ViewSet, render_views
 
 
 @dataclass
-class RVTConfig(BackboneConfig):
-    """RVT's architecture at CPU scale."""
-
-    views: tuple[str, ...] = RVT_VIEWS
-    resolution: int = 64
-    patch: int = 8
-    d_model: int = 96
-    heads: int = 4
-    view_layers: int = 1
-    cross_layers: int = 2
-    feat_channels: int = 32
-    head_hidden: int = 256
-    sigma: float = 1.5
+class RVTConfig(MultiViewConfig):
+    """RVT's architecture at CPU scale (the fields are ``mvt.MultiViewConfig``'s: five views, width 96)."""
 
 
 class RVT(KeyframeBackbone):
@@ -52,8 +41,7 @@ class RVT(KeyframeBackbone):
         super().__init__(config, injector)
         c = config
         self.views = ViewSet.make(c.views, c.resolution)
-        self.core = MultiViewCore(len(c.views), c.resolution, c.patch, c.d_model, c.heads, c.view_layers,
-                                  c.cross_layers, c.feat_channels, c.text_dim)
+        self.core = MultiViewCore.from_config(c)
         n_bins = c.num_rotation_bins
         self.head = mlp([len(c.views) * c.feat_channels + c.d_model + PROPRIO_DIM, c.head_hidden, c.head_hidden,
                          3 * n_bins + 4])

@@ -22,34 +22,27 @@ from typing import Any, Mapping
 import torch
 from torch import nn
 
-from .base import PROPRIO_DIM, BackboneConfig, KeyframeBackbone, mlp, scene_cube
+from .base import PROPRIO_DIM, KeyframeBackbone, mlp, scene_cube
 from .heads import gaussian_targets, heatmap_probs, recover_point, soft_cross_entropy
 from .injector import InjectorConfig
-from .mvt import MultiViewCore, point_features
+from .mvt import MultiViewConfig, MultiViewCore, point_features
 from .render import RVT2_VIEWS, ViewSet, render_views
 
 import torch.nn.functional as F
 
 
 @dataclass
-class RVT2Config(BackboneConfig):
-    """RVT-2's architecture at CPU scale."""
+class RVT2Config(MultiViewConfig):
+    """RVT-2's architecture at CPU scale: ``mvt.MultiViewConfig``'s fields (three views, width
+    64 per stage) plus the zoomed second stage and the autoregressive rotation's embeddings."""
 
     views: tuple[str, ...] = RVT2_VIEWS
-    resolution: int = 64
-    patch: int = 8
+    d_model: int = 64
     fine_resolution: int = 48
     fine_patch: int = 6
     zoom: float = 4.0
     train_noise: float = 0.03  # metres, uniform per axis, around the true point in stage 2
-    d_model: int = 64
-    heads: int = 4
-    view_layers: int = 1
-    cross_layers: int = 2
-    feat_channels: int = 32
-    head_hidden: int = 256
     bin_embed: int = 32
-    sigma: float = 1.5
 
 
 class RVT2(KeyframeBackbone):
@@ -63,10 +56,8 @@ class RVT2(KeyframeBackbone):
         c = config
         self.coarse_views = ViewSet.make(c.views, c.resolution)
         self.fine_views = ViewSet.make(c.views, c.fine_resolution)
-        self.coarse = MultiViewCore(len(c.views), c.resolution, c.patch, c.d_model, c.heads, c.view_layers,
-                                    c.cross_layers, c.feat_channels, c.text_dim)
-        self.fine = MultiViewCore(len(c.views), c.fine_resolution, c.fine_patch, c.d_model, c.heads, c.view_layers,
-                                  c.cross_layers, c.feat_channels, c.text_dim)
+        self.coarse = MultiViewCore.from_config(c)
+        self.fine = MultiViewCore.from_config(c, c.fine_resolution, c.fine_patch)
         n = c.num_rotation_bins
         feat = len(c.views) * c.feat_channels + c.d_model + PROPRIO_DIM
         self.trunk = mlp([feat, c.head_hidden, c.head_hidden])
