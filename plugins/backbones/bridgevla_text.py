@@ -69,6 +69,6 @@ def preload(texts: Iterable[str], max_tokens: int, cache_file: str | Path | None
         emb, pad = token_embeddings(texts, max_tokens)
         path = Path(cache_file)
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(path.name + ".tmp.npz")
+        tmp = path.with_name(f"{path.name}.tmp{os.getpid()}.npz")  # per process: caches are shared
         np.savez(tmp, texts=np.array(texts), lengths=(~pad).sum(1), embeddings=emb)
         os.replace(tmp, path)

@@ -70,6 +70,6 @@ def encode(texts: Iterable[str], cache_file: str | Path | None = None) -> np.nda
 def _write_cache(path: Path) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     keys = sorted(_MEMORY)
-    tmp = path.with_name(path.name + ".tmp.npz")
+    tmp = path.with_name(f"{path.name}.tmp{os.getpid()}.npz")  # per process: caches are shared
     np.savez(tmp, texts=np.array(keys), embeddings=np.stack([_MEMORY[k] for k in keys]))
     os.replace(tmp, path)

@@ -100,7 +100,7 @@ class SampleSet:
     def save(self, path: Path) -> None:
         """Atomic ``.npz`` write."""
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(path.name + ".tmp.npz")
+        tmp = path.with_name(f"{path.name}.tmp{os.getpid()}.npz")  # per process: caches are shared
         np.savez(tmp, **{k: getattr(self, k) for k in self.ARRAYS},
                  tables=np.array(json.dumps({"instructions": self.instructions, "subtasks": self.subtasks,
                                              "tasks": self.tasks, "meta": self.meta})))
@@ -203,7 +203,7 @@ def scene_facts(demos: Sequence[Any], cache_file: Path | None = None,
             sim.close()
         if cache_file is not None:
             cache_file.parent.mkdir(parents=True, exist_ok=True)
-            tmp = cache_file.with_name(cache_file.name + ".tmp")
+            tmp = cache_file.with_name(f"{cache_file.name}.tmp{os.getpid()}")
             tmp.write_text(json.dumps({"instructions": {f"{t}|{s}": v for (t, s), v in instr.items()},
                                        "robot_ids": robot}, indent=1))
             os.replace(tmp, cache_file)
