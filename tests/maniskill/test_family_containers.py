@@ -8,13 +8,10 @@ door swings outward). The multi-seed runs are marked slow.
 
 from __future__ import annotations
 
-import importlib
-
 import numpy as np
 import pytest
 
-from lexibench.interfaces import KeyframeAction
-from lexibench_plugins.maniskill.experts.common import ATOMIC_ACTIONS
+from tests.maniskill import family_helpers as fh
 
 #: task id -> module (tasks/<module>.py, experts/<module>.py)
 FAMILY = {
@@ -22,65 +19,31 @@ FAMILY = {
     "CloseDrawer-v1": "close_drawer",
 }
 NAMES = list(FAMILY)
+FAM = fh.Family(FAMILY)
+
+sim = fh.sim_fixture(**fh.SMALL_FRONT, record_state=False)
 
 
-def _task(name):
-    return importlib.import_module(f"lexibench_plugins.maniskill.tasks.{FAMILY[name]}").TASK
-
-
-@pytest.fixture(scope="module")
-def sim():
-    from lexibench_plugins.maniskill.simulator import ManiSkillSimulator
-
-    s = ManiSkillSimulator(cameras=("front",), image_size=32, point_cloud=False, record_state=False)
-    yield s
-    s.close()
-
-
-def _spec(name):
-    from lexibench_plugins.maniskill.experts.runner import task_spec_for
-
-    return task_spec_for(name)
-
-
-def _run_expert(sim, name, seed):
-    """Execute the expert; return (success, [(phase, predicate held after it)])."""
-    task = _task(name)
-    sim.reset(_spec(name), seed, "")
-    env = sim.env
-    checks = task.phase_checks(env)
-    held = []
-    for k, kf in enumerate(task.expert(sim)):
-        res = sim.step(kf.action)
-        held.append((kf.phase, bool(checks[k](env))))
-        if res.success:
-            break
-    return bool(env._success()), held
+def _run_expert(sim, name: str, seed: int) -> fh.Run:
+    """The expert's run, reset without an instruction and unchecked against the phase labels."""
+    return fh.run_expert(sim, FAM.task(name), name, seed, instruction="", labelled=False)
 
 
 @pytest.mark.parametrize("name", NAMES)
 def test_task_is_well_formed(name):
-    t = _task(name)
-    doc = importlib.import_module(f"lexibench_plugins.maniskill.tasks.{FAMILY[name]}").__doc__ or ""
-    for part in ("Task Description", "Randomizations", "Success Conditions", "Atomic-Action Sequence"):
-        assert part in doc, f"{name}: docstring lacks {part!r}"
-    assert t.sim_task == t.env_id == name
-    assert len(t.variations) >= 2 and "{drawer}" in t.instruction
-    assert t.phases and all(p in ATOMIC_ACTIONS for p in t.phases)
-    assert len(t.phase_objects) == len(t.phases)
+    t = FAM.task(name)
+    fh.assert_well_formed(t, FAM.module(name), name, sim_task=True, entry=None, phases="nonempty")
+    assert "{drawer}" in t.instruction
 
 
 def test_unseen_close_drawer_uses_only_seen_actions():
-    assert set(_task("CloseDrawer-v1").phases) <= set(_task("OpenDrawer-v1").phases) | {"push"}
+    assert set(FAM.task("CloseDrawer-v1").phases) <= set(FAM.task("OpenDrawer-v1").phases) | {"push"}
     # push occurs in seen tasks of other families (e.g. slide block to colour target)
 
 
 @pytest.mark.parametrize("name,seed", [("OpenDrawer-v1", 1), ("CloseDrawer-v1", 1)])
 def test_expert_succeeds_and_each_phase_predicate_holds(sim, name, seed):
-    ok, held = _run_expert(sim, name, seed)
-    assert ok, held
-    assert [p for p, _ in held] == list(_task(name).phases)
-    assert all(h for _, h in held), held
+    fh.assert_succeeded(_run_expert(sim, name, seed), by_env=True)
 
 
 #: OpenDrawer is left out here: run after the rest of the test session in one process, its
@@ -93,47 +56,38 @@ MULTI_SEED = [n for n in NAMES if n != "OpenDrawer-v1"]
 @pytest.mark.slow
 @pytest.mark.parametrize("name", MULTI_SEED)
 def test_expert_succeeds_on_more_seeds(sim, name):
-    results = {seed: _run_expert(sim, name, seed) for seed in (2, 3, 4, 5, 6)}
-    good = [seed for seed, (ok, held) in results.items() if ok and all(h for _, h in held)]
+    results = {}
+    for seed in (2, 3, 4, 5, 6):
+        run = _run_expert(sim, name, seed)
+        results[seed] = (bool(run.env._success()), run.done)  # judged now: the next seed resets the env
+    good = [seed for seed, (ok, done) in results.items() if ok and all(h for _, h in done)]
     assert len(good) >= 4, results
 
 
-@pytest.mark.parametrize("name", NAMES)
-def test_doing_nothing_fails(sim, name):
-    task = _task(name)
-    sim.reset(_spec(name), 0, "")
-    env = sim.env
-    p = env.agent.tcp.pose.sp
-    # (the initial pose itself, commanded again, gives the executor an empty screw path,
-    # which it does not handle: hover within a centimetre of it instead)
-    for k in range(3):
-        res = sim.step(KeyframeAction(position=np.asarray(p.p) + [0.0, 0.0, 0.005 * (k + 1)],
-                                      quaternion=np.asarray(p.q), gripper_open=True))
-        assert not res.success
-    assert not env._success()
-    # the phase that changes the mechanism (pull / push) does not hold either
-    assert not task.phase_checks(env)[-1](env)
+# (the initial pose itself, commanded again, gives the executor an empty screw path,
+# which it does not handle: hover within a centimetre of it instead; then the phase that
+# changes the mechanism (pull / push) does not hold either)
+test_doing_nothing_fails = fh.doing_nothing_test(FAM, [0.005 * (k + 1) for k in range(3)], from_start=True,
+                                                 instruction="", predicates="last")
 
 
 @pytest.mark.parametrize("name", NAMES)
 def test_instruction_names_the_drawer(sim, name):
-    obs = sim.reset(_spec(name), 5, _task(name).instruction)
+    obs = sim.reset(fh.spec(name), 5, FAM.task(name).instruction)
     from lexibench_plugins.maniskill.tasks.parts_containers import DRAWER_NAMES
 
-    assert obs.instruction == _task(name).instruction.format(drawer=DRAWER_NAMES[sim.env.target])
+    assert obs.instruction == FAM.task(name).instruction.format(drawer=DRAWER_NAMES[sim.env.target])
 
 
 def test_drawers_vary_with_the_seed(sim):
     targets = set()
     for seed in range(8):
-        sim.reset(_spec("OpenDrawer-v1"), seed, "")
-        targets.add(sim.env.target)
+        targets.add(fh.reset(sim, "OpenDrawer-v1", seed, "").target)
     assert targets == {0, 1, 2}
 
 
 def test_close_drawer_starts_open_and_opening_is_along_minus_x(sim):
-    sim.reset(_spec("CloseDrawer-v1"), 3, "")
-    env = sim.env
+    env = fh.reset(sim, "CloseDrawer-v1", 3, "")
     assert env.drawer_q() >= 0.1
     R = env.cabinet_pose().to_transformation_matrix()[:3, :3]
     closed_front = env.cabinet_pose().p
@@ -166,12 +120,9 @@ def test_shared_builder_makes_a_door_that_swings_outward():
 def test_renders_on_cpu_with_the_objects_visible(name):
     """The front camera (far side of the table) sees the cabinet; its drawer fronts face
     the robot, so the named drawer is checked in a shoulder view (and the wrist's)."""
-    from lexibench_plugins.maniskill.simulator import ManiSkillSimulator
-
-    s = ManiSkillSimulator(cameras=("front", "left_shoulder"), image_size=64, point_cloud=False,
-                           record_state=False)
-    try:
-        obs = s.reset(_spec(name), 0, "")
+    with fh.simulator(cameras=("front", "left_shoulder"), image_size=64, point_cloud=False,
+                      record_state=False) as s:
+        obs = s.reset(fh.spec(name), 0, "")
         env = s.env
         rgb = obs.cameras["front"]["rgb"]
         assert rgb.shape == (64, 64, 3) and rgb.max() > 0
@@ -179,6 +130,3 @@ def test_renders_on_cpu_with_the_objects_visible(name):
         assert np.isin(obs.cameras["front"]["segmentation"], ids).sum() > 20
         target = env.drawer_links[env.target].per_scene_id[0].item()
         assert np.isin(obs.cameras["left_shoulder"]["segmentation"], [target]).sum() > 5
-    finally:
-        s.close()
-

@@ -4,68 +4,29 @@ predicates, and the cups render on CPU."""
 
 from __future__ import annotations
 
-import importlib
-
-import numpy as np
 import pytest
 
-from lexibench.interfaces import KeyframeAction
-from lexibench_plugins.maniskill.experts.common import ATOMIC_ACTIONS
-from lexibench_plugins.maniskill.tasks import TASKS, load_all
-
-load_all()
+from tests.maniskill import family_helpers as fh
 
 NAME = "StackCups-v1"
+FAM = fh.Family({NAME: "stack_cups"}, registry=True)
 
-
-def _spec():
-    from lexibench_plugins.maniskill.experts.runner import task_spec_for
-
-    return task_spec_for(NAME)
-
-
-@pytest.fixture(scope="module")
-def sim():
-    from lexibench_plugins.maniskill.simulator import ManiSkillSimulator
-
-    s = ManiSkillSimulator(cameras=("front",), image_size=32, point_cloud=False, record_state=False)
-    yield s
-    s.close()
+sim = fh.sim_fixture(**fh.SMALL_FRONT, record_state=False)
 
 
 def test_task_is_well_formed():
-    t = TASKS[NAME]
-    mod = importlib.import_module("lexibench_plugins.maniskill.tasks.stack_cups")
-    for part in ("Task Description", "Randomizations", "Success Conditions", "Atomic-Action Sequence"):
-        assert part in (mod.__doc__ or "")
-    assert callable(t.expert) and callable(t.phase_checks) and len(t.variations) >= 2
-    assert all(p in ATOMIC_ACTIONS for p in t.phases) and len(t.phases) == len(t.phase_objects)
+    fh.assert_well_formed(FAM.task(NAME), FAM.module(NAME), None)
 
 
-def _run(sim, seed, stop_after=None):
-    t = TASKS[NAME]
-    sim.reset(_spec(), seed, t.instruction)
-    env = sim.env
-    phases = t.phases_for(env)
-    checks = t.phase_checks(env)
-    assert len(checks) == len(phases)
-    held, success = [], False
-    for k, kf in enumerate(t.expert(sim)):
-        assert kf.phase == phases[k]
-        res = sim.step(kf.action)
-        held.append(bool(checks[k](env)))
-        success = res.success
-        if stop_after is not None and k == stop_after:
-            break
-    return env, phases, checks, held, success
+def _run(sim, seed: int, stop_after: int | None = None) -> fh.Run:
+    return fh.run_expert(sim, FAM.task(NAME), NAME, seed, stop_after=stop_after, stop_on_success=False)
 
 
 def _check(sim, seed):
-    env, phases, _, held, success = _run(sim, seed)
-    assert success, f"seed {seed}: expert failed"
-    assert len(held) == len(phases) and all(held), list(zip(phases, held))
-    for text in (TASKS[NAME].instruction, *TASKS[NAME].variations):
-        assert env.colors[0] in text.format(**env.instruction_fields()) or "{color}" not in text
+    run = _run(sim, seed)
+    fh.assert_succeeded(run)
+    for text in (FAM.task(NAME).instruction, *FAM.task(NAME).variations):
+        assert run.env.colors[0] in text.format(**run.env.instruction_fields()) or "{color}" not in text
 
 
 def test_expert_succeeds_and_phases_hold(sim):
@@ -79,41 +40,17 @@ def test_expert_succeeds_and_phases_hold_more_seeds(sim, seed):
 
 
 def test_doing_nothing_fails(sim):
-    sim.reset(_spec(), 0, TASKS[NAME].instruction)
-    env = sim.env
-    checks = TASKS[NAME].phase_checks(env)
-    tcp = env.agent.tcp.pose.sp
-    for k in range(4):
-        res = sim.step(KeyframeAction(position=np.asarray(tcp.p, dtype=np.float64) + [0.0, 0.0, 0.01 * (k % 2 == 0)],
-                                      quaternion=np.asarray(tcp.q, dtype=np.float64), gripper_open=True))
-        assert not res.success
-    assert not env._success()
-    assert not any(c(env) for c in checks[1:]), [c(env) for c in checks]
+    fh.assert_doing_nothing_fails(sim, FAM.task(NAME), NAME, fh.UP_AND_BACK, from_start=True,
+                                  predicates="past_first", checks_at_reset=True)
 
 
 def test_dropping_the_cup_fails(sim):
     """Open the gripper right after the first transfer: lift, transfer and success fail."""
-    env, phases, checks, held, _ = _run(sim, 0, stop_after=3)
-    assert held[3]
-    tcp = env.agent.tcp.pose.sp
-    sim.step(KeyframeAction(position=np.asarray(tcp.p, dtype=np.float64) + [0.0, 0.0, 0.005],
-                            quaternion=np.asarray(tcp.q, dtype=np.float64), gripper_open=True))
-    res = sim.step(KeyframeAction(position=np.asarray(tcp.p, dtype=np.float64) + [0.0, 0.0, 0.05],
-                                  quaternion=np.asarray(tcp.q, dtype=np.float64), gripper_open=True))
-    assert not res.success and not env._success()
-    assert not checks[2](env) and not checks[3](env)
+    run = _run(sim, 0, stop_after=3)
+    fh.assert_drop_fails(sim, run.env, run.done[3][1], run.checks, (2, 3), (0.005, 0.05))
 
 
 def test_task_renders_and_its_cups_are_visible():
-    from lexibench_plugins.maniskill.simulator import ManiSkillSimulator
-
-    s = ManiSkillSimulator(point_cloud=False, record_state=False)  # default cameras and size
-    try:
-        obs = s.reset(_spec(), 0, TASKS[NAME].instruction)
-        front = obs.cameras["front"]
-        assert front["rgb"].shape[-1] == 3 and front["rgb"].max() > 0
-        seg = np.asarray(front["segmentation"])
-        for cup in s.env.cups:
-            assert np.any(seg == int(cup.per_scene_id[0])), f"{cup.name} is not visible in the front camera"
-    finally:
-        s.close()
+    with fh.simulator(point_cloud=False, record_state=False) as s:  # default cameras and size
+        obs = s.reset(fh.spec(NAME), 0, FAM.task(NAME).instruction)
+        fh.assert_front_shows(obs, [(cup.name, cup) for cup in s.env.cups])

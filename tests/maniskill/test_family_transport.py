@@ -4,14 +4,12 @@ phase it belongs to and the success predicate, and every task renders its object
 
 from __future__ import annotations
 
-import importlib
-
 import numpy as np
 import pytest
 
 from lexibench.interfaces import KeyframeAction
 from lexibench_plugins.maniskill.experts.common import ATOMIC_ACTIONS
-from lexibench_plugins.maniskill.tasks import get_task
+from tests.maniskill import family_helpers as fh
 
 #: sim_task -> (module, split, the env attributes of the objects the cameras must see)
 TASKS = {
@@ -40,6 +38,9 @@ HELD = {
     "PickAndLift-v1": lambda env: env.block,
     "HangMugOnRack-v1": lambda env: env.mug,
 }
+FAM = fh.Family({name: module for name, (module, _, _) in TASKS.items()}, registry=True)
+#: how the experts run: to their first success, every keyframe reached and its predicate holding
+RUN = {"strict": True}
 
 
 def _first_block(env) -> int:
@@ -48,70 +49,22 @@ def _first_block(env) -> int:
     return int(stack_order(env)[0])
 
 
-@pytest.fixture(scope="module")
-def sim():
-    from lexibench_plugins.maniskill.simulator import ManiSkillSimulator
-
-    s = ManiSkillSimulator(cameras=("front",), image_size=32, point_cloud=False)
-    yield s
-    s.close()
-
-
-def _reset(sim, name: str, seed: int):
-    from lexibench_plugins.maniskill.experts.runner import task_spec_for
-
-    ms = get_task(name)
-    sim.reset(task_spec_for(name), seed, ms.instruction)
-    return ms, sim.env
-
-
-def _hold(sim, env, gripper_open: bool, dz: float = 0.01) -> KeyframeAction:
-    """A keyframe ``dz`` above the current TCP pose with the given gripper command (a
-    keyframe at exactly the current pose makes the executor's path empty: IndexError in
-    execution.py, reported to the lead)."""
-    p = env.agent.tcp.pose.p[0].numpy().astype(np.float64) + np.array([0.0, 0.0, dz])
-    q = env.agent.tcp.pose.q[0].numpy().astype(np.float64)
-    return KeyframeAction(position=p, quaternion=q, gripper_open=gripper_open, ignore_collisions=True)
-
-
-def _run_expert(sim, name: str, seed: int):
-    ms, env = _reset(sim, name, seed)
-    phases = ms.phases_for(env)
-    checks = ms.phase_checks(env)
-    assert len(checks) == len(phases)
-    done, success = [], False
-    for i, kf in enumerate(ms.expert(sim)):
-        assert kf.phase == phases[i], (i, kf.phase, phases)
-        res = sim.step(kf.action)
-        assert res.status.value in ("reached", "timed_out"), (i, kf.phase, res.status)
-        assert checks[i](env), f"{name} seed {seed}: phase {i} ({kf.phase}) predicate fails after its keyframe"
-        done.append(kf.phase)
-        success = res.success
-        if success:
-            break
-    assert success, f"{name} seed {seed}: expert failed after {done}"
-    assert tuple(done) == phases
+sim = fh.sim_fixture(**fh.SMALL_FRONT)
 
 
 def test_tasks_are_well_formed():
-    for name, (module, _, _) in TASKS.items():
-        t = get_task(name)
-        assert t.env_id == name and t.expert and t.phase_checks and len(t.variations) >= 2
+    for name in NAMES:
+        t = FAM.task(name)
+        fh.assert_well_formed(t, FAM.module(name), name, entry="truthy", phases="if_static")
         assert len(t.phase_objects) >= 1
-        doc = importlib.import_module(f"lexibench_plugins.maniskill.tasks.{module}").__doc__ or ""
-        for part in ("Task Description", "Randomizations", "Success Conditions", "Atomic-Action Sequence"):
-            assert part in doc, (module, part)
-        if not callable(t.phases):
-            assert all(p in ATOMIC_ACTIONS for p in t.phases)
-            assert len(t.phase_objects) == len(t.phases)
 
 
 def test_unseen_tasks_use_only_actions_of_seen_tasks(sim):
     seen: set[str] = set()
     unseen: dict[str, set[str]] = {}
     for name, (_, split, _) in TASKS.items():
-        ms, env = _reset(sim, name, 0)
-        phases = set(ms.phases_for(env))
+        ms = FAM.task(name)
+        phases = set(ms.phases_for(fh.reset(sim, name, 0, ms.instruction)))
         assert phases <= set(ATOMIC_ACTIONS)
         if split == "seen":
             seen.update(phases)
@@ -121,86 +74,35 @@ def test_unseen_tasks_use_only_actions_of_seen_tasks(sim):
         assert phases <= seen, (name, phases - seen)
 
 
-@pytest.mark.parametrize("name", NAMES)
-def test_expert_succeeds_and_phase_predicates_hold(sim, name):
-    _run_expert(sim, name, FAST_SEED.get(name, 0))
+test_expert_succeeds_and_phase_predicates_hold = fh.expert_test(FAM, seed=FAST_SEED, **RUN)
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("k", [0, 1])
 @pytest.mark.parametrize("name", NAMES)
 def test_expert_succeeds_on_more_seeds(sim, name, k):
-    _run_expert(sim, name, SLOW_SEEDS.get(name, (1, 2))[k])
+    fh.assert_succeeded(fh.run_expert(sim, FAM.task(name), name, SLOW_SEEDS.get(name, (1, 2))[k], **RUN))
 
 
 def test_the_hung_mug_stays_on_the_peg(sim):
     """The hang is judged right after the release: the mug must still hang a moment later."""
-    ms, env = _reset(sim, "HangMugOnRack-v1", 0)
+    ms = FAM.task("HangMugOnRack-v1")
+    env = fh.reset(sim, "HangMugOnRack-v1", 0, ms.instruction)
     for kf in ms.expert(sim):
         sim.step(kf.action)
     assert env.hung()
     for k in range(2):  # the open hand backs off along the peg; the mug keeps hanging
-        p = env.agent.tcp.pose.p[0].numpy().astype(np.float64) + np.array([0.03, 0.0, 0.0])
-        q = env.agent.tcp.pose.q[0].numpy().astype(np.float64)
-        sim.step(KeyframeAction(position=p, quaternion=q, gripper_open=True, ignore_collisions=True))
+        p, q = fh.tcp(env)
+        sim.step(KeyframeAction(position=p + np.array([0.03, 0.0, 0.0]), quaternion=q, gripper_open=True,
+                                ignore_collisions=True))
     assert env.hung()
 
 
-@pytest.mark.parametrize("name", NAMES)
-def test_doing_nothing_fails(sim, name):
-    ms, env = _reset(sim, name, 0)
-    for k in range(3):
-        res = sim.step(_hold(sim, env, True, 0.01 if k % 2 == 0 else -0.01))
-        assert not res.success
-    assert not env._success()
+test_doing_nothing_fails = fh.doing_nothing_test(FAM, fh.UP_DOWN, ignore_collisions=True)
+# after the transfer the object hangs a few centimetres over its target, so a drop there
+# may legitimately land it on the target (a phone falling into its cradle): only the
+# transfer predicate is required to fail
+test_dropping_the_object_fails = fh.grasp_drop_test(FAM, HELD, skip_missing=True)
 
-
-@pytest.mark.parametrize("name", NAMES)
-@pytest.mark.parametrize("after", ["lift", "transfer"])
-def test_dropping_the_object_fails(sim, name, after):
-    ms, env = _reset(sim, name, 0)
-    phases = ms.phases_for(env)
-    if after not in phases:
-        pytest.skip(f"{name} has no {after} phase")
-    idx = phases.index(after)
-    checks = ms.phase_checks(env)
-    obj = HELD[name](env)
-    for i, kf in enumerate(ms.expert(sim)):
-        sim.step(kf.action)
-        if i == idx:
-            break
-    assert checks[idx](env) and env.agent.is_grasping(obj)[0]
-    res = sim.step(_hold(sim, env, True))  # open the gripper where it is: the object drops
-    for k in range(2):  # let it land
-        res = sim.step(_hold(sim, env, True, -0.01 if k % 2 == 0 else 0.01))
-    assert not checks[idx](env), f"{name}: {after} predicate still holds after the drop"
-    if after == "lift":
-        assert not res.success and not env._success()
-    # after the transfer the object hangs a few centimetres over its target, so a drop
-    # there may legitimately land it on the target (a phone falling into its cradle):
-    # only the transfer predicate is required to fail
-
-
-@pytest.fixture(scope="module")
-def render_sim():
-    from lexibench_plugins.maniskill.simulator import ManiSkillSimulator
-
-    s = ManiSkillSimulator(image_size=128, point_cloud=False)  # the default cameras
-    yield s
-    s.close()
-
-
-@pytest.mark.parametrize("name", NAMES)
-def test_task_renders_its_objects(render_sim, name):
-    from lexibench_plugins.maniskill.experts.runner import task_spec_for
-
-    obs = render_sim.reset(task_spec_for(name), 0, get_task(name).instruction)
-    env = render_sim.env
-    rgb = obs.cameras["front"]["rgb"]
-    assert rgb.shape == (128, 128, 3) and rgb.std() > 5
-    seg = np.asarray(obs.cameras["front"]["segmentation"]).reshape(128, 128, -1)[..., 0]
-    ids = set(np.unique(seg).tolist())
-    for attr in TASKS[name][2]:
-        actors = getattr(env, attr)
-        for actor in actors if isinstance(actors, (list, tuple)) else [actors]:
-            assert actor.per_scene_id[0].item() in ids, f"{name}: {attr} not visible in the front camera"
+render_sim = fh.sim_fixture(image_size=128, point_cloud=False)  # the default cameras
+test_task_renders_its_objects = fh.cameras_test(FAM, {n: {"front": attrs} for n, (_, _, attrs) in TASKS.items()}, 128)

@@ -4,116 +4,49 @@ predicate and the success predicate, and the task's objects render in the front 
 
 from __future__ import annotations
 
-import importlib
-
-import numpy as np
 import pytest
 
-from lexibench.interfaces import KeyframeAction
-from lexibench_plugins.maniskill.experts.common import ATOMIC_ACTIONS
-from lexibench_plugins.maniskill.tasks import get_task
+from tests.maniskill import family_helpers as fh
 
 NAME = "PlaceCups-v1"
 #: seed 6: one cup (fast); slow: seed 1 (two cups) and seed 8 (three cups)
 FAST_SEED = 6
 SLOW_SEEDS = (1, 8)
+FAM = fh.Family({NAME: "place_cups"}, registry=True)
 
-
-@pytest.fixture(scope="module")
-def sim():
-    from lexibench_plugins.maniskill.simulator import ManiSkillSimulator
-
-    s = ManiSkillSimulator(cameras=("front",), image_size=32, point_cloud=False)
-    yield s
-    s.close()
-
-
-def _reset(sim, seed: int):
-    from lexibench_plugins.maniskill.experts.runner import task_spec_for
-
-    ms = get_task(NAME)
-    sim.reset(task_spec_for(NAME), seed, ms.instruction)
-    return ms, sim.env
-
-
-def _hold(env, gripper_open: bool, dz: float = 0.01) -> KeyframeAction:
-    p = env.agent.tcp.pose.p[0].numpy().astype(np.float64) + np.array([0.0, 0.0, dz])
-    q = env.agent.tcp.pose.q[0].numpy().astype(np.float64)
-    return KeyframeAction(position=p, quaternion=q, gripper_open=gripper_open, ignore_collisions=True)
-
-
-def _run_expert(sim, seed: int):
-    ms, env = _reset(sim, seed)
-    phases = ms.phases_for(env)
-    checks = ms.phase_checks(env)
-    assert len(checks) == len(phases)
-    done, success = [], False
-    for i, kf in enumerate(ms.expert(sim)):
-        assert kf.phase == phases[i], (i, kf.phase, phases)
-        res = sim.step(kf.action)
-        assert res.status.value in ("reached", "timed_out"), (i, kf.phase, res.status)
-        assert checks[i](env), f"seed {seed}: phase {i} ({kf.phase}) predicate fails after its keyframe"
-        done.append(kf.phase)
-        success = res.success
-        if success:
-            break
-    assert success, f"seed {seed}: expert failed after {done}"
-    assert tuple(done) == phases
+sim = fh.sim_fixture(**fh.SMALL_FRONT)
 
 
 def test_task_is_well_formed():
-    t = get_task(NAME)
-    assert t.env_id == NAME and t.expert and t.phase_checks and len(t.variations) >= 2
-    doc = importlib.import_module("lexibench_plugins.maniskill.tasks.place_cups").__doc__ or ""
-    for part in ("Task Description", "Randomizations", "Success Conditions", "Atomic-Action Sequence"):
-        assert part in doc, part
-    longest = t.phases(type("E", (), {"n": 3})())
-    assert all(p in ATOMIC_ACTIONS for p in longest) and len(t.phase_objects) == len(longest)
+    t = FAM.task(NAME)
+    fh.assert_well_formed(t, FAM.module(NAME), NAME, entry="truthy", phases=None)
+    fh.assert_phases_atomic(t.phases(type("E", (), {"n": 3})()), t.phase_objects)  # the longest: three cups
 
 
 def test_expert_succeeds_and_phase_predicates_hold(sim):
-    _run_expert(sim, FAST_SEED)
+    fh.assert_succeeded(fh.run_expert(sim, FAM.task(NAME), NAME, FAST_SEED, strict=True))
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", SLOW_SEEDS)
 def test_expert_succeeds_on_more_seeds(sim, seed):
-    _run_expert(sim, seed)
+    fh.assert_succeeded(fh.run_expert(sim, FAM.task(NAME), NAME, seed, strict=True))
 
 
 def test_doing_nothing_fails(sim):
-    ms, env = _reset(sim, FAST_SEED)
-    for i in range(3):
-        res = sim.step(_hold(env, True, 0.01 * (i % 2)))
-    assert not res.success and not env._success()
+    fh.assert_doing_nothing_fails(sim, FAM.task(NAME), NAME, (0.0, 0.01, 0.0), seed=FAST_SEED,
+                                  ignore_collisions=True, every_step=False)
 
 
 def test_dropping_the_cup_fails(sim):
-    ms, env = _reset(sim, FAST_SEED)
+    ms = FAM.task(NAME)
+    env = fh.reset(sim, NAME, FAST_SEED, ms.instruction)
     checks = ms.phase_checks(env)
-    for i, kf in enumerate(ms.expert(sim)):
-        sim.step(kf.action)
-        if kf.phase == "transfer":
-            break
-    assert checks[3](env)
-    res = sim.step(_hold(env, True))
-    assert not checks[2](env) and not checks[3](env)
-    assert not res.success and not env._success()
+    fh.play_expert(sim, ms, "transfer")
+    fh.assert_drop_fails(sim, env, checks[3](env), checks, (2, 3), (0.01,), ignore_collisions=True)
 
 
 def test_task_renders_its_objects():
-    from lexibench_plugins.maniskill.experts.runner import task_spec_for
-    from lexibench_plugins.maniskill.simulator import ManiSkillSimulator
-
-    s = ManiSkillSimulator(image_size=128, point_cloud=False)  # the default cameras
-    try:
-        obs = s.reset(task_spec_for(NAME), 0, get_task(NAME).instruction)
-        env = s.env
-        rgb = obs.cameras["front"]["rgb"]
-        assert rgb.shape == (128, 128, 3) and rgb.std() > 5
-        seg = np.asarray(obs.cameras["front"]["segmentation"]).reshape(128, 128, -1)[..., 0]
-        ids = set(np.unique(seg).tolist())
-        for actor in env.cups[:env.n] + [env.holder]:
-            assert actor.per_scene_id[0].item() in ids, "not visible in the front camera"
-    finally:
-        s.close()
+    with fh.simulator(image_size=128, point_cloud=False) as s:  # the default cameras
+        obs = s.reset(fh.spec(NAME), 0, FAM.task(NAME).instruction)
+        fh.assert_camera_sees(obs, "front", {"cups": s.env.cups[:s.env.n], "holder": s.env.holder}, 128)
