@@ -1,0 +1,120 @@
+#!/usr/bin/env python
+"""Can a backbone fit the real samples of a few tasks, and does it generalise to held-out demos?
+
+Trains a backbone (default config unless ``--option``) with the shared pieces of
+``lexibench train policy`` (samples, batches, SE(3) augmentation, learning-rate schedule)
+on the first demos of each task and reports, every ``--eval-every`` steps, on the training
+demos and on the last ``--held-out`` demos of each task: the median position error (cm),
+the share under 2 cm, the median rotation error of the predicted bins (degrees), gripper
+accuracy, and the median position error per keyframe index. A model that cannot fit its
+own training samples points at a pipeline defect; one that fits them but not held-out
+demos needs more demos, augmentation or steps.
+
+    nice -n 10 .venv/bin/python benchmarks/diagnose_fit.py --backbone rvt --demos /work/data/demos/atomaction \\
+        --tasks pick_cube --steps 1000 [--no-augment] [--option resolution=48] [--json out.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+
+def evaluate(model, samples, idx, lang):
+    import numpy as np
+    import torch
+
+    from lexibench_plugins.backbones.geometry import bins_to_quat, quat_angle_deg
+    from lexibench_plugins.backbones.samples import make_batch
+
+    model.eval()
+    errs, angs, grips = [], [], []
+    for start in range(0, len(idx), 32):
+        chunk = idx[start:start + 32]
+        b = make_batch(samples, chunk, model.config, lang, None)
+        with torch.no_grad():
+            p = model.predict(b)
+        errs.append((p["position"] - b["target_pos"]).norm(dim=-1).numpy())
+        angs.append(quat_angle_deg(bins_to_quat(p["rot_bins"].numpy()), b["target_quat"].numpy()))
+        grips.append((p["gripper_open"].long() == b["target_grip"]).numpy())
+    model.train()
+    err, ang, grip = np.concatenate(errs), np.concatenate(angs), np.concatenate(grips)
+    kf = samples.keyframe[idx]
+    return {"position_median_cm": round(float(np.median(err)) * 100, 2),
+            "position_under_2cm": round(float((err < 0.02).mean()), 3),
+            "rotation_median_deg": round(float(np.median(ang)), 1), "gripper_accuracy": round(float(grip.mean()), 3),
+            "position_median_cm_by_keyframe": {int(k): round(float(np.median(err[kf == k])) * 100, 1)
+                                               for k in np.unique(kf)}}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--backbone", default="rvt")
+    ap.add_argument("--demos", required=True, help="directory of <task>.h5 demo files")
+    ap.add_argument("--tasks", nargs="+", required=True)
+    ap.add_argument("--held-out", type=int, default=4, help="last demos of each task kept out of training")
+    ap.add_argument("--steps", type=int, default=1000)
+    ap.add_argument("--batch-size", type=int, default=16)
+    ap.add_argument("--lr", type=float, default=1e-3)
+    ap.add_argument("--no-augment", action="store_true")
+    ap.add_argument("--eval-every", type=int, default=200)
+    ap.add_argument("--option", action="append", default=[], metavar="KEY=VALUE", help="config override")
+    ap.add_argument("--cache", default="artifacts/cache/backbone-samples")
+    ap.add_argument("--json", help="write the evaluations here")
+    args = ap.parse_args()
+
+    import numpy as np
+    import torch
+    import yaml
+
+    from lexibench_plugins.backbones.language import encode
+    from lexibench_plugins.backbones.registry import model_class
+    from lexibench_plugins.backbones.samples import build_samples, demo_files, make_batch
+    from lexibench_plugins.backbones.training import TrainOptions, batch_indices, build_model, lr_at
+
+    torch.set_num_threads(1)
+    cls = model_class(args.backbone)
+    overrides = {k: yaml.safe_load(v) for k, v in (o.split("=", 1) for o in args.option)}
+    cfg = cls.config_cls.from_dict({**cls.config_cls().to_dict(), **overrides})
+    files, missing = demo_files(args.demos, args.tasks)
+    if missing:
+        raise SystemExit(f"no demos for {missing} in {args.demos}")
+    samples = build_samples(files, cfg.cameras, cfg.num_points, None, Path(args.cache), print)
+    lang = encode(samples.instructions)
+    held = np.zeros(len(samples), dtype=bool)
+    for t in np.unique(samples.task_id) if args.held_out else []:
+        demos = np.unique(samples.demo_id[samples.task_id == t])
+        held |= np.isin(samples.demo_id, demos[-args.held_out:])
+    train_idx, test_idx = np.where(~held)[0], np.where(held)[0]
+    print(f"{len(samples)} samples: {len(train_idx)} train, {len(test_idx)} held out")
+    torch.manual_seed(0)
+    model = build_model(args.backbone, cfg, None)
+    opts = TrainOptions(steps=args.steps, batch_size=args.batch_size, lr=args.lr)
+    optim = torch.optim.AdamW(model.parameters(), lr=opts.lr, weight_decay=opts.weight_decay)
+    log, t0 = [], time.perf_counter()
+    for step in range(args.steps):
+        idx = train_idx[batch_indices(len(train_idx), args.batch_size, 0, step)]
+        rng = None if args.no_augment else np.random.default_rng([0, 1, step])
+        batch = make_batch(samples, idx, model.config, lang, rng)
+        for g in optim.param_groups:
+            g["lr"] = lr_at(step, opts)
+        loss, parts = model.compute_loss(batch, model(batch))
+        optim.zero_grad(set_to_none=True)
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(model.parameters(), 5.0)
+        optim.step()
+        if (step + 1) % args.eval_every == 0 or step + 1 == args.steps:
+            row = {"step": step + 1, "seconds": round(time.perf_counter() - t0, 1),
+                   "loss": {k: round(float(v), 3) for k, v in parts.items()},
+                   "train": evaluate(model, samples, train_idx, lang),
+                   "held_out": evaluate(model, samples, test_idx, lang) if len(test_idx) else None}
+            log.append(row)
+            print(json.dumps(row), flush=True)
+    if args.json:
+        Path(args.json).write_text(json.dumps({"args": vars(args), "config": cfg.to_dict(), "log": log}, indent=1))
+
+
+if __name__ == "__main__":
+    main()
