@@ -36,15 +36,19 @@ def load_codes_file(path: str | Path, samples: SampleSet, cond: Conditioning) ->
     """Attach precomputed codes from ``path`` (LexibenchError if they do not fit the samples)."""
     try:
         with np.load(path, allow_pickle=False) as z:
-            g = z["global_codes"].astype(np.float32)
+            # either codebook may be absent (the no-global / no-detail variants), not both
+            g = z["global_codes"].astype(np.float32) if "global_codes" in z else None
             d = z["detail_codes"].astype(np.float32) if "detail_codes" in z else None
             key = str(z["key"]) if "key" in z else None
     except (OSError, KeyError, ValueError) as exc:
         raise LexibenchError(f"codes file {path} is unreadable ({type(exc).__name__})") from None
+    if g is None and d is None:
+        raise LexibenchError(f"codes file {path} holds neither global_codes nor detail_codes")
     if key is not None and key != samples.meta.get("key"):
         raise LexibenchError(f"codes file {path} was computed for training set {key}, not {samples.meta.get('key')}")
-    if len(g) != len(samples) or (d is not None and len(d) != len(samples)):
-        raise LexibenchError(f"codes file {path} has {len(g)} rows for {len(samples)} samples")
+    rows = {len(c) for c in (g, d) if c is not None}
+    if rows != {len(samples)}:
+        raise LexibenchError(f"codes file {path} has {sorted(rows)} rows for {len(samples)} samples")
     cond.global_codes, cond.detail_codes = g, d
     return cond
 

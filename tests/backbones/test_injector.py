@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+import pytest
 import torch
 
 from lexibench_plugins.backbones.injector import InjectorConfig
@@ -165,3 +166,25 @@ def test_lexicon_codes_come_from_each_keyframe_segment(monkeypatch, tmp_path):
     x1 = codes.segment_inputs(demo, 1, codes._normalizer(StubLexicon()))
     assert x1.shape == (10, 39)
     assert np.allclose(cond.global_codes[1], x1.sum(0)[:4], atol=1e-5)
+
+
+def test_codes_file_with_either_codebook(tmp_path, synthetic):
+    from lexibench.errors import LexibenchError
+    from lexibench_plugins.backbones.codes import load_codes_file
+    from lexibench_plugins.backbones.samples import Conditioning
+
+    n = len(synthetic)
+    only_detail = tmp_path / "d.npz"
+    np.savez(only_detail, detail_codes=np.ones((n, 3, 4)))
+    cond = load_codes_file(only_detail, synthetic, Conditioning())
+    assert cond.global_codes is None and cond.detail_codes.shape == (n, 3, 4)
+    only_global = tmp_path / "g.npz"
+    np.savez(only_global, global_codes=np.ones((n, 4)))
+    cond = load_codes_file(only_global, synthetic, Conditioning())
+    assert cond.detail_codes is None and cond.global_codes.shape == (n, 4)
+    for name, arrays, match in (("none.npz", {"other": np.ones(2)}, "neither"),
+                                ("rows.npz", {"global_codes": np.ones((n + 1, 4))}, "rows"),
+                                ("key.npz", {"global_codes": np.ones((n, 4)), "key": np.array("other")}, "training set")):
+        np.savez(tmp_path / name, **arrays)
+        with pytest.raises(LexibenchError, match=match):
+            load_codes_file(tmp_path / name, synthetic, Conditioning())

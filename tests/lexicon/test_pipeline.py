@@ -329,3 +329,39 @@ def test_profile_without_a_preparing_plugin_is_one_line(td_env, tmp_path):
     write_suite(tmp_path / "suites", episodes=1)
     _one_line(lexibench("run", "--suite", "tiny", "--backbone", "oracle", "--profile", "smoke", env=td_env),
               "no installed plugin prepares arms")
+
+
+# --------------------------------------------------------------------------- the real builders, end to end
+@pytest.mark.slow
+def test_smoke_profile_builds_every_artifact_and_evaluates_both_arms(tmp_path):
+    """`run --lexicon --profile smoke` on a fresh artifacts directory: the real demos, dataset,
+    VQAA codebooks, adapter and both policies are built, then base and LexiconVLA are evaluated
+    on the same episodes; a second run reuses every artifact."""
+    from lexibench_plugins.lexicon.pipeline import MARKER
+
+    env = dict(os.environ, LEXIBENCH_ARTIFACTS=str(tmp_path / "artifacts"), LEXIBENCH_RESULTS=str(tmp_path / "results"))
+    env.pop("LEXIBENCH_PLUGINS", None)
+    env.pop("LEXIBENCH_DEMOS", None)
+    args = ("run", "--suite", "smoke", "--tasks", "pick_cube", "--backbone", "rvt", "--lexicon", "--profile", "smoke",
+            "--episodes", "1", "--json")
+    r = lexibench(*args, "--out", str(tmp_path / "run1"), env=env, timeout=1500)
+    assert r.returncode == 0, r.stderr[-2000:]
+    summary = json.loads(r.stdout)
+    assert summary["completed"] == 2  # one episode per arm
+    manifest = json.loads((tmp_path / "run1" / "manifest.json").read_text())
+    arms = {a["name"]: a for a in manifest["config"]["arms"]}
+    assert len(arms) == 2
+    lex = next(a for a in arms.values() if a["lexicon"])
+    base = next(a for a in arms.values() if not a["lexicon"])
+    for path in (lex["backbone_options"]["checkpoint"], base["backbone_options"]["checkpoint"],
+                 lex["wrapper_options"]["adapter"], lex["wrapper_options"]["lexicon"]):
+        assert Path(path).is_dir() and str(tmp_path / "artifacts") in path
+    assert lex["backbone_options"]["checkpoint"] != base["backbone_options"]["checkpoint"]
+    steps = tmp_path / "artifacts" / "pipeline"
+    for kind in ("demos", "dataset", "codebook", "adapter", "policy"):
+        assert list(steps.glob(f"{kind}/*/{MARKER}")), kind
+    assert len(list(steps.glob(f"policy/*/{MARKER}"))) == 2  # base and code-conditioned
+    # everything is cached: the second run builds nothing
+    r = lexibench(*args, "--out", str(tmp_path / "run2"), env=env, timeout=900)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert ": building" not in r.stderr and ": resuming" not in r.stderr and ": cached" in r.stderr
