@@ -1,7 +1,10 @@
 """The containers family (docs/tasks/containers.md): drawers, cupboards, safes, doors.
 
 For each task: its expert succeeds and, after each of its keyframes, the predicate of
-that phase holds; doing nothing fails; a reset renders the task's objects on CPU; the
+that phase holds; doing nothing fails; dropping put_item_in_drawer's item after the lift
+or the transfer fails that phase's predicate (and, after the lift, success); an item in
+another drawer than the named one is no success; a reset renders the task's objects on
+CPU (put_item_in_drawer's item in the front view); the
 shared builder makes well-formed articulations (drawers slide out along -x, a hinged
 door swings outward). The multi-seed runs are marked slow.
 """
@@ -17,6 +20,7 @@ from tests.maniskill import family_helpers as fh
 FAMILY = {
     "OpenDrawer-v1": "open_drawer",
     "CloseDrawer-v1": "close_drawer",
+    "PutItemInDrawer-v1": "put_item_in_drawer",
 }
 NAMES = list(FAMILY)
 FAM = fh.Family(FAMILY)
@@ -41,7 +45,7 @@ def test_unseen_close_drawer_uses_only_seen_actions():
     # push occurs in seen tasks of other families (e.g. slide block to colour target)
 
 
-@pytest.mark.parametrize("name,seed", [("OpenDrawer-v1", 1), ("CloseDrawer-v1", 1)])
+@pytest.mark.parametrize("name,seed", [("OpenDrawer-v1", 1), ("CloseDrawer-v1", 1), ("PutItemInDrawer-v1", 1)])
 def test_expert_succeeds_and_each_phase_predicate_holds(sim, name, seed):
     fh.assert_succeeded(_run_expert(sim, name, seed), by_env=True)
 
@@ -69,6 +73,32 @@ def test_expert_succeeds_on_more_seeds(sim, name):
 # changes the mechanism (pull / push) does not hold either)
 test_doing_nothing_fails = fh.doing_nothing_test(FAM, [0.005 * (k + 1) for k in range(3)], from_start=True,
                                                  instruction="", predicates="last")
+
+
+#: put_item_in_drawer: the item dropped where the lift or the transfer left it is no longer
+#: lifted / carried, and dropped after the lift (beside the cabinet) it is not in the drawer
+test_dropping_the_item_fails = fh.grasp_drop_test(fh.Family({"PutItemInDrawer-v1": "put_item_in_drawer"}),
+                                                  {"PutItemInDrawer-v1": lambda env: env.item})
+
+
+def test_put_item_in_drawer_needs_the_named_drawer(sim):
+    """The item put in another drawer than the named one is no success."""
+    from lexibench_plugins.maniskill.tasks.parts_containers import set_joint
+    from lexibench_plugins.maniskill.tasks.scene import set_pose
+
+    env = fh.reset(sim, "PutItemInDrawer-v1", 0, "")
+    other = (env.target + 1) % 3
+    for i in (env.target, other):
+        set_joint(env.cabinet, env.drawer_joints[i], 0.16)
+    floor, _ = env.CABINET.drawer_inner(other)
+    import sapien
+
+    p = (env.drawer_links[other].pose.sp * sapien.Pose([0.05, 0.0, floor[2] + 0.002])).p
+    set_pose(env.item, p)
+    assert env.in_drawer(other) and not env.in_drawer() and not env._success()
+    floor, _ = env.CABINET.drawer_inner(env.target)
+    set_pose(env.item, (env.drawer_links[env.target].pose.sp * sapien.Pose([0.05, 0.0, floor[2] + 0.002])).p)
+    assert env.in_drawer() and env._success()
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -130,3 +160,6 @@ def test_renders_on_cpu_with_the_objects_visible(name):
         assert np.isin(obs.cameras["front"]["segmentation"], ids).sum() > 20
         target = env.drawer_links[env.target].per_scene_id[0].item()
         assert np.isin(obs.cameras["left_shoulder"]["segmentation"], [target]).sum() > 5
+        if hasattr(env, "item"):  # put_item_in_drawer: the item on its stand shows over the cabinet
+            for cam in ("front",):
+                assert np.isin(obs.cameras[cam]["segmentation"], fh.seg_ids(env.item)).sum() > 3, cam

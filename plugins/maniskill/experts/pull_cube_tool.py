@@ -32,11 +32,7 @@ def expert(sim: Any) -> Iterator[ExpertKeyframe]:
     cube) -> pull (cube); then, if the cube is still too far, lift -> transfer -> approach
     -> pull once more."""
     env = unwrap(sim)
-    tool = env.l_shape_tool
-    info = compute_grasp_info_by_obb(get_actor_obb(tool), approaching=np.array([0.0, 0.0, -1.0]),
-                                     target_closing=tcp_closing_axis(env), depth=0.03)
-    grasp = env.agent.build_grasp_pose(np.array([0.0, 0.0, -1.0]), info["closing"], tool.pose.sp.p)
-    grasp = grasp * sapien.Pose([0.02, 0, 0])
+    grasp = tool_grasp_pose(env)
     yield keyframe(back_off(grasp, 0.05), True, "approach", "tool")
     yield keyframe(grasp, False, "grasp", "tool", ignore_collisions=True)
     yield keyframe(sapien.Pose(grasp.p + [0, 0, CARRY_HEIGHT], grasp.q), False, "lift", "tool",
@@ -51,23 +47,44 @@ def expert(sim: Any) -> Iterator[ExpertKeyframe]:
             tcp = tcp_pose(env)
             yield keyframe(sapien.Pose(np.asarray(tcp.p) + [0, 0, CARRY_HEIGHT - 0.05], grasp.q), False,
                            "lift", "tool", ignore_collisions=True)
-        cube = np_vec(env.cube.pose.p)
-        over = cube + np.array([-(env.hook_length + env.cube_half_size + 0.08), 0.0, CARRY_HEIGHT - 0.05])
-        yield keyframe(sapien.Pose(over, grasp.q), False, "transfer", "tool", ignore_collisions=True)
-        cube = np_vec(env.cube.pose.p)
-        # ManiSkill's offset leaves 4 cm between the cube's far face and the hook; for
-        # cubes near the far end of their range the arm cannot stretch that far at table
-        # height, so closer settings (2 cm, 1 cm clearance) are tried next. The TCP is held
-        # at the tool's centre height, so the tool's underside just clears the table.
-        candidates = []
-        for behind in (env.hook_length + env.cube_half_size, 0.09, 0.1):
-            p = cube + np.array([-behind, -0.067, 0.0])
-            p[2] = env.height / 2 + 0.002
-            candidates.append(sapien.Pose(p, grasp.q))
-        hook = first_reachable(env, candidates)
+        yield keyframe(sapien.Pose(over_cube_point(env), grasp.q), False, "transfer", "tool", ignore_collisions=True)
+        hook = first_reachable(env, [sapien.Pose(p, grasp.q) for p in hook_points(env)])
         yield keyframe(hook, False, "approach", "cube", ignore_collisions=True)
         yield keyframe(hook * sapien.Pose([-_pull_distance(env), 0, 0]), False, "pull", "cube",
                        ignore_collisions=True)
+
+
+def tool_grasp_pose(env: Any) -> sapien.Pose:
+    """The top-down grasp of the tool's handle (ManiSkill's grasp, 2 cm toward its near end),
+    closing along the tool's short side with the sign nearest the current TCP closing axis."""
+    tool = env.l_shape_tool
+    info = compute_grasp_info_by_obb(get_actor_obb(tool), approaching=np.array([0.0, 0.0, -1.0]),
+                                     target_closing=tcp_closing_axis(env), depth=0.03)
+    grasp = env.agent.build_grasp_pose(np.array([0.0, 0.0, -1.0]), info["closing"], tool.pose.sp.p)
+    return grasp * sapien.Pose([0.02, 0, 0])
+
+
+def over_cube_point(env: Any) -> np.ndarray:
+    """Where a transfer takes the TCP: beyond the cube's far side at carry height."""
+    cube = np_vec(env.cube.pose.p)
+    return cube + np.array([-(env.hook_length + env.cube_half_size + 0.08), 0.0, CARRY_HEIGHT - 0.05])
+
+
+def hook_points(env: Any) -> list[np.ndarray]:
+    """The TCP positions that lower the hook behind the cube, most clearance first.
+
+    ManiSkill's offset leaves 4 cm between the cube's far face and the hook; for cubes
+    near the far end of their range the arm cannot stretch that far at table height, so
+    closer settings (2 cm, 1 cm clearance) are tried next. The TCP is held at the tool's
+    centre height, so the tool's underside just clears the table.
+    """
+    cube = np_vec(env.cube.pose.p)
+    points = []
+    for behind in (env.hook_length + env.cube_half_size, 0.09, 0.1):
+        p = cube + np.array([-behind, -0.067, 0.0])
+        p[2] = env.height / 2 + 0.002
+        points.append(p)
+    return points
 
 
 def _base_xy(env: Any) -> np.ndarray:
