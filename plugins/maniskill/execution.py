@@ -35,6 +35,8 @@ ROTATION_TOLERANCE_DEG = 5.0
 GRIPPER_STEPS = 6
 #: Extra control steps holding the final waypoint while the PD controller settles.
 SETTLE_STEPS = 10
+#: IK random starts of the second attempt when mplib's default 20 find no solution.
+IK_RETRY_STARTS = 100
 
 OPEN, CLOSED = 1.0, -1.0  # the Panda pd_joint_pos gripper action (normalised)
 
@@ -212,6 +214,11 @@ class KeyframeExecutor:
         # tens of milliseconds, whereas mplib's screw planner "succeeds" on them with a
         # path of tens of thousands of waypoints that never reaches the pose.
         ik_status, ik_solutions = self.planner.IK(goal_base, qpos.copy())
+        if ik_status != "Success":
+            # mplib's IK starts from random joint configurations (20 by default): a reachable
+            # pose is sometimes missed, so a failure is confirmed with more starts first
+            ik_status, ik_solutions = self.planner.IK(goal_base, qpos.copy(), n_init_qpos=IK_RETRY_STARTS)
+            diag["ik_retry"] = True
         diag["ik"] = ik_status
         if ik_status != "Success":
             return None, "", diag
