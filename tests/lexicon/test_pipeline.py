@@ -333,6 +333,7 @@ def test_profile_without_a_preparing_plugin_is_one_line(td_env, tmp_path):
 
 # --------------------------------------------------------------------------- the real builders, end to end
 @pytest.mark.slow
+@pytest.mark.timeout(2400)
 def test_smoke_profile_builds_every_artifact_and_evaluates_both_arms(tmp_path):
     """`run --lexicon --profile smoke` on a fresh artifacts directory: the real demos, dataset,
     VQAA codebooks, adapter and both policies are built, then base and LexiconVLA are evaluated
