@@ -362,7 +362,10 @@ def test_smoke_profile_builds_every_artifact_and_evaluates_both_arms(tmp_path):
     for kind in ("demos", "dataset", "codebook", "adapter", "policy"):
         assert list(steps.glob(f"{kind}/*/{MARKER}")), kind
     assert len(list(steps.glob(f"policy/*/{MARKER}"))) == 2  # base and code-conditioned
-    # everything is cached: the second run builds nothing
+    # everything is cached: the second run builds nothing (no new step, no marker rewritten)
+    markers = {p: p.stat().st_mtime_ns for p in steps.glob(f"*/*/{MARKER}")}
     r = lexibench(*args, "--out", str(tmp_path / "run2"), env=env, timeout=900)
     assert r.returncode == 0, r.stderr[-2000:]
-    assert ": building" not in r.stderr and ": resuming" not in r.stderr and ": cached" in r.stderr
+    assert {p: p.stat().st_mtime_ns for p in steps.glob(f"*/*/{MARKER}")} == markers
+    run2 = json.loads((tmp_path / "run2" / "manifest.json").read_text())["config"]["arms"]
+    assert [a["backbone_options"] for a in run2] == [a["backbone_options"] for a in manifest["config"]["arms"]]
