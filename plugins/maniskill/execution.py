@@ -222,14 +222,13 @@ class KeyframeExecutor:
         diag["ik"] = ik_status
         if ik_status != "Success":
             return None, "", diag
-        result = self.planner.plan_screw(target, qpos.copy(), time_step=dt)
+        result = _planned(self.planner.plan_screw, target, qpos.copy(), time_step=dt)
         if result["status"] == "Success" and self._plan_reaches(result, qpos, goal_base):
             return result, "screw", diag
         diag["screw"] = result["status"] if result["status"] != "Success" else "did not reach the pose"
         # RRTConnect from the IK solutions already found (plan_qpos_to_pose would redo IK twice).
-        result = self.planner.plan_qpos_to_qpos(
-            ik_solutions, qpos.copy(), time_step=dt, planning_time=self.rrt_planning_time,
-        )
+        result = _planned(self.planner.plan_qpos_to_qpos, ik_solutions, qpos.copy(), time_step=dt,
+                          planning_time=self.rrt_planning_time)
         if result["status"] == "Success":
             return result, "rrt_connect", diag
         diag["rrt_connect"] = result["status"]
@@ -311,6 +310,15 @@ class KeyframeExecutor:
         info.update(position_error_m=dp, rotation_error_deg=dr, waypoints=int(len(path)),
                     settle_steps=settle, exec_time_s=time.perf_counter() - t1)
         return ExecutionResult(status, steps, self.recorder.trajectory() if self.record_state else None, info)
+
+
+def _planned(plan_fn: Any, *args: Any, **kwargs: Any) -> dict:
+    """A planner call's result; mplib's own failures inside it (e.g. TOPP's "Fail to
+    parameterize path" on a degenerate screw path) become a failed plan, not a crash."""
+    try:
+        return plan_fn(*args, **kwargs)
+    except RuntimeError as exc:
+        return {"status": f"{type(exc).__name__}: {exc}".splitlines()[0][:120]}
 
 
 def _within(dp: float, dr: float) -> bool:

@@ -82,6 +82,22 @@ def test_unreachable_pose_fails_fast_without_moving(sim):
     assert result.observation.proprio["gripper_open"] is True  # unreachable: the gripper is not actuated
 
 
+def test_planner_crash_falls_back_to_rrt_not_a_simulator_error(sim, monkeypatch):
+    """mplib's screw planner can raise (TOPP: "Fail to parameterize path"); the keyframe
+    then goes to RRTConnect, as any failed screw plan does, instead of ending the episode."""
+    sim.reset(SPEC, env_seed=1, instruction="")
+    p0, q0 = _tcp(sim)
+    planner = sim._current.executor.planner
+
+    def broken(*a, **k):
+        raise RuntimeError("Fail to parameterize path")
+
+    monkeypatch.setattr(planner, "plan_screw", broken)
+    result = sim.step(KeyframeAction(p0 + np.array([0.05, 0.0, -0.03]), q0, gripper_open=True))
+    assert result.info["screw"] == "RuntimeError: Fail to parameterize path"
+    assert result.info["planner"] == "rrt_connect" and result.status is ExecutionStatus.REACHED
+
+
 def test_collision_flag_is_respected(sim):
     """A TCP target at the table top collides with the table unless collisions are ignored."""
     sim.reset(SPEC, env_seed=3, instruction="")
