@@ -225,11 +225,25 @@ def _load_cache(path: str | None) -> Any:
     return PhrasingCache.from_descriptions(rows)
 
 
+#: ``style`` value that phrases every step as "<label> the <object>": the wording the
+#: code-conditioned policies' demo keyframes carry (``backbones.samples.subtask_instruction``),
+#: for measuring how much the planner's description-style wording costs such a policy.
+LABEL_STYLE = "label"
+
+
+def label_phrasing(label: str, obj: str) -> str:
+    """A step as the policies' training samples name it (e.g. "approach the drawer handle")."""
+    from lexibench_plugins.backbones.samples import subtask_instruction
+
+    return subtask_instruction(label, _words(obj))
+
+
 class ReferencePlanner(Planner):
     """Offline PLAN from the reference action sequence; MONITOR by keyframe counts.
 
     Options: ``phrasings`` (a JSON/JSONL file of AtomAction description rows for the
-    phrasing cache), ``style`` (the description style phrasing new steps, default short),
+    phrasing cache), ``style`` (the description style phrasing new steps, default short;
+    ``label``: "<label> the <object>", the policies' training wording, see :data:`LABEL_STYLE`),
     ``keyframes_per_subtask`` (expected keyframes of a subtask, default 1), ``prior``
     (``reference`` or ``instruction``: the decomposition prior to start from).
     """
@@ -312,7 +326,10 @@ class ReferencePlanner(Planner):
         """The phrased reference plan; with ``context["extend"]`` only the steps after the completed ones."""
         labels, objects, _ = self.sequence(instruction)
         task = self.context.task.name if self.context is not None else ""
-        texts = phrase_plan(labels, objects, task, instruction, self.cache, self.style)
+        if self.style == LABEL_STYLE:
+            texts = [label_phrasing(lab, obj) for lab, obj in zip(labels, objects)]
+        else:
+            texts = phrase_plan(labels, objects, task, instruction, self.cache, self.style)
         steps = [Subtask(instruction=text, action=lab, object=_words(obj))
                  for text, lab, obj in zip(texts, labels, objects)]
         if context.get("extend"):

@@ -46,6 +46,17 @@ def test_reference_sequence_is_the_plan(monkeypatch):
     assert p.plan("x", OBS, {"extend": True, "completed": plan}) == []
 
 
+def test_label_style_is_the_policies_training_wording(monkeypatch):
+    from lexibench_plugins.backbones.samples import subtask_instruction
+
+    p = planner_with_fake_task(monkeypatch, style="label")
+    p.reset(ctx())
+    plan = p.plan("put the ball in the hoop", OBS, {})
+    assert [s.instruction for s in plan] == [subtask_instruction(a, o) for a, o in
+                                             zip(FakeMS.phases, FakeMS.phase_objects)]
+    assert plan[0].instruction == "approach the ball" and plan[-1].instruction == "place the hoop"
+
+
 def test_without_reference_the_instruction_is_decomposed(monkeypatch):
     p = planner_with_fake_task(monkeypatch)
     p.reset(ctx(name="reach", sim_task="Reach-v0", instruction="reach the red point"))
