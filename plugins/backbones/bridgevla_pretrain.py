@@ -66,20 +66,15 @@ def build_pretrain_set(files: Sequence[Path], cameras: Sequence[str], num_points
                        cache_dir: Path, log: Callable[[str], None] = lambda s: None) -> dict[str, Any]:
     """Clouds (of the policy's ``cameras``), proprio fields, instructions and object centres
     of every keyframe observation of the first ``per_task`` demos of each file."""
-    from lexibench_plugins.maniskill.demos import load_demos
     from lexibench_plugins.maniskill.observations import DEFAULT_WORKSPACE_BOUNDS, fused_point_cloud
 
-    from .samples import scene_facts, subsample
+    from .samples import read_demos, scene_facts, subsample
 
     t0 = time.perf_counter()
     rows: dict[str, list] = {k: [] for k in ("points", "counts", "centres", "gripper_open", "fingers",
                                              "tcp_position", "tcp_quaternion", "keyframe", "instruction")}
     for f in files:
-        try:
-            demos = load_demos(f)
-        except Exception as exc:  # h5py raises several types for damaged files
-            raise LexibenchError(f"cannot read demos {f}: {type(exc).__name__}: {exc}".splitlines()[0]) from None
-        demos = demos[:per_task] if per_task else demos
+        demos = read_demos(f, per_task)
         if not demos:
             continue
         instr, robot = scene_facts(demos, cache_dir / "scene-facts.json", log)

@@ -77,15 +77,14 @@ def lexicon_conditioning(samples: SampleSet, lexicon_dir: str | Path, cond: Cond
                          batch_size: int = 64) -> Conditioning:
     """Codes from the frozen VQAA encoder (hard nearest codewords) applied to each sample's segment."""
     from lexibench_plugins.lexicon.vqaa.api import FrozenLexicon
-    from lexibench_plugins.maniskill.demos import load_demos
+
+    from .samples import read_demos
 
     lex = FrozenLexicon.load(lexicon_dir)
     norm = _normalizer(lex)
     demos: list[Any] = []
     for f in samples.meta.get("files", []):
-        ds = load_demos(f)
-        per = samples.meta.get("per_task")
-        demos.extend(ds[:per] if per else ds)
+        demos.extend(read_demos(Path(f), samples.meta.get("per_task")))
     segs = [segment_inputs(demos[int(i)], int(k), norm) for i, k in zip(samples.demo_id, samples.keyframe)]
     g_all, d_all = [], []
     for i in range(0, len(segs), batch_size):

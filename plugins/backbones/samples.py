@@ -274,17 +274,23 @@ def concat_samples(parts: Sequence[SampleSet]) -> SampleSet:
     return SampleSet(**arrays, **tables, meta={"demos_per_task": demos_per_task})
 
 
-def _build_file(f: Path, cameras: Sequence[str], num_points: int, per_task: int | None, cache_dir: Path,
-                log: Callable[[str], None]) -> SampleSet:
+def read_demos(f: Path, per_task: int | None) -> list[Any]:
+    """The first ``per_task`` demos (all when None) of a demo file; LexibenchError if unreadable."""
     from lexibench_plugins.maniskill.demos import load_demos
-    from lexibench_plugins.maniskill.observations import DEFAULT_WORKSPACE_BOUNDS, fused_point_cloud
 
-    t0 = time.perf_counter()
     try:
         demos = load_demos(f)
     except Exception as exc:  # h5py raises several types for damaged files
         raise LexibenchError(f"cannot read demos {f}: {type(exc).__name__}: {exc}".splitlines()[0]) from None
-    demos = demos[:per_task] if per_task else demos
+    return demos[:per_task] if per_task else demos
+
+
+def _build_file(f: Path, cameras: Sequence[str], num_points: int, per_task: int | None, cache_dir: Path,
+                log: Callable[[str], None]) -> SampleSet:
+    from lexibench_plugins.maniskill.observations import DEFAULT_WORKSPACE_BOUNDS, fused_point_cloud
+
+    t0 = time.perf_counter()
+    demos = read_demos(f, per_task)
     if not demos:
         raise LexibenchError(f"demo file {f} holds no demos")
     missing_cams = [c for c in cameras if c not in demos[0].observations]

@@ -72,6 +72,18 @@ def door_grasp_pose(env: Any, art: Any, spec: Any, turn: float | None = None) ->
     return first_reachable(env, poses)
 
 
+def turn_held_to(env: Any, art: Any, hinge: np.ndarray, axis: np.ndarray, target: float, steps: int, label: str,
+                 obj: str) -> Iterator[ExpertKeyframe]:
+    """``steps`` keyframes turning the held hand about the hinge until the joint reaches
+    ``target`` radians; each turns an equal share of what remains, read from the joint."""
+    from ..tasks.parts_surface import joint_angle
+
+    for k in range(steps):
+        a = joint_angle(art)
+        goal = a + (target - a) / (steps - k)
+        yield keyframe(turn_about(tcp_pose(env), hinge, axis, goal - a), False, label, obj, ignore_collisions=True)
+
+
 def door_open(env: Any, art: Any, spec: Any, obj: str, target: float, steps: int = 1) -> Iterator[ExpertKeyframe]:
     """approach (over the handle) -> grasp (the bar, from above) -> revolve-out (the held
     hand turned about the hinge to ``target`` radians, in ``steps`` keyframes).
@@ -85,11 +97,7 @@ def door_open(env: Any, art: Any, spec: Any, obj: str, target: float, steps: int
     yield keyframe(above(grasp, PRE_GRASP), True, "approach", obj)
     yield keyframe(grasp, False, "grasp", obj, ignore_collisions=True)
     hinge, axis = door_hinge(art, spec)
-    for k in range(steps):
-        a = door_angle(art)
-        goal = a + (target - a) / (steps - k)
-        yield keyframe(turn_about(tcp_pose(env), hinge, axis, goal - a), False, "revolve-out", obj,
-                       ignore_collisions=True)
+    yield from turn_held_to(env, art, hinge, axis, target, steps, "revolve-out", obj)
 
 
 def door_push_start(env: Any, art: Any, spec: Any, radius: float) -> sapien.Pose:
@@ -190,12 +198,8 @@ def tab_flip_open(env: Any, art: Any, spec: Any, obj: str, tab_top_lid: np.ndarr
     yield keyframe(back_off(grasp, PRE_GRASP), True, "approach", obj)
     yield keyframe(grasp, False, "grasp", obj, ignore_collisions=True)
     hinge, axis = hinge_frame(art, spec)
-    for k in range(steps):
-        a = lid_angle(art)
-        goal = a + (target - a) / (steps - k)
-        yield keyframe(turn_about(tcp_pose(env), hinge, axis, goal - a), False, "flip-open", obj,
-                       ignore_collisions=True)
+    yield from turn_held_to(env, art, hinge, axis, target, steps, "flip-open", obj)
 
 
-__all__ = ["door_grasp_pose", "door_open", "door_push_start", "door_close", "tab_grasp_pose", "tab_flip_open",
+__all__ = ["turn_held_to", "door_grasp_pose", "door_open", "door_push_start", "door_close", "tab_grasp_pose", "tab_flip_open",
            "DOOR_GRASP_DEPTH", "PRE_GRASP"]

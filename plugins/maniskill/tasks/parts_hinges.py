@@ -28,7 +28,7 @@ from typing import Any, Sequence
 import numpy as np
 import sapien
 
-from .parts_surface import MaterialScene, np3
+from .parts_surface import MaterialScene, hinge_line, joint_angle, set_joint_angle
 from .scene import LinkSpec, box, build_articulation
 
 _S = float(np.sqrt(0.5))
@@ -128,23 +128,13 @@ def build_door(scene, name: str, spec: DoorSpec):
     return build_articulation(MaterialScene(scene), name, links)
 
 
-def door_angle(art: Any) -> float:
-    """The door's outward swing (radians; 0 = closed)."""
-    return float(np3(art.get_qpos())[0])
-
-
-def set_door_angle(art: Any, angle: float) -> None:
-    import torch
-
-    art.set_qpos(torch.tensor([[float(angle)]], dtype=torch.float32))
-    art.set_qvel(torch.zeros((1, 1), dtype=torch.float32))
+#: The door's outward swing (radians; 0 = closed) and its setter.
+door_angle, set_door_angle = joint_angle, set_joint_angle
 
 
 def door_hinge(art: Any, spec: DoorSpec) -> tuple[np.ndarray, np.ndarray]:
     """The hinge line in the world: (its bottom point, its unit axis: opening positive)."""
-    root = art.pose.sp
-    R = root.to_transformation_matrix()[:3, :3]
-    return np.asarray(root.p) + R @ spec.hinge_in_root, R @ np.array([0.0, 0.0, spec.axis_sign])
+    return hinge_line(art, spec.hinge_in_root, (0.0, 0.0, spec.axis_sign))
 
 
 def door_point(art: Any, spec: DoorSpec, p_door: Sequence[float], angle: float | None = None) -> np.ndarray:

@@ -214,23 +214,33 @@ def hold_lid(art: Any) -> None:
     art.set_qf(torch.as_tensor(np.asarray(qf, dtype=np.float32).reshape(1, -1)))
 
 
-def lid_angle(art: Any) -> float:
-    """The lid's opening angle (radians; 0 = closed)."""
+def joint_angle(art: Any) -> float:
+    """The angle of a one-joint articulation (a lid, a door; radians, 0 = closed)."""
     return float(np3(art.get_qpos())[0])
 
 
-def set_lid_angle(art: Any, angle: float) -> None:
+def set_joint_angle(art: Any, angle: float) -> None:
+    """Put a one-joint articulation at ``angle`` radians, at rest."""
     import torch
 
     art.set_qpos(torch.tensor([[float(angle)]], dtype=torch.float32))
     art.set_qvel(torch.zeros((1, 1), dtype=torch.float32))
 
 
-def hinge_frame(art: Any, spec: LidSpec) -> tuple[np.ndarray, np.ndarray]:
-    """The hinge line in the world: (a point on it, its unit axis = positive opening)."""
+def hinge_line(art: Any, point_in_root: Sequence[float], axis_in_root: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
+    """A hinge given in the articulation root's frame, in the world: (a point, the unit axis)."""
     root = art.pose.sp
     R = root.to_transformation_matrix()[:3, :3]
-    return np.asarray(root.p) + R @ spec.hinge_in_root, R @ np.array([0.0, 1.0, 0.0])
+    return np.asarray(root.p) + R @ np.asarray(point_in_root), R @ np.asarray(axis_in_root, dtype=float)
+
+
+#: The lid's opening angle and its setter.
+lid_angle, set_lid_angle = joint_angle, set_joint_angle
+
+
+def hinge_frame(art: Any, spec: LidSpec) -> tuple[np.ndarray, np.ndarray]:
+    """The lid's hinge line in the world: (a point on it, its unit axis = positive opening)."""
+    return hinge_line(art, spec.hinge_in_root, (0.0, 1.0, 0.0))
 
 
 def lid_point(art: Any, spec: LidSpec, p_lid: Sequence[float], angle: float | None = None) -> np.ndarray:
@@ -247,7 +257,8 @@ def lid_point(art: Any, spec: LidSpec, p_lid: Sequence[float], angle: float | No
 
 
 __all__ = [
-    "MaterialScene", "LidSpec", "build_hinged_lid", "hold_lid", "lid_angle", "set_lid_angle", "hinge_frame", "lid_point",
+    "MaterialScene", "LidSpec", "build_hinged_lid", "hold_lid", "joint_angle", "set_joint_angle", "hinge_line", "lid_angle",
+    "set_lid_angle", "hinge_frame", "lid_point",
     "flat_square", "put_marker", "in_square", "on_table", "tcp_near", "tcp_p", "grasping", "held_above",
     "np3", "robot_static", "link", "joint",
 ]
