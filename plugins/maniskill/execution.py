@@ -37,6 +37,10 @@ GRIPPER_STEPS = 6
 SETTLE_STEPS = 10
 #: IK random starts of the second attempt when mplib's default 20 find no solution.
 IK_RETRY_STARTS = 100
+#: RRTConnect's time limit is wall-clock (mplib/OMPL give no iteration bound and no seed),
+#: so a failure under CPU contention is retried once with this many times the limit before
+#: the keyframe counts as unreachable.
+RRT_RETRY_FACTOR = 4.0
 
 OPEN, CLOSED = 1.0, -1.0  # the Panda pd_joint_pos gripper action (normalised)
 
@@ -227,11 +231,14 @@ class KeyframeExecutor:
             return result, "screw", diag
         diag["screw"] = result["status"] if result["status"] != "Success" else "did not reach the pose"
         # RRTConnect from the IK solutions already found (plan_qpos_to_pose would redo IK twice).
-        result = _planned(self.planner.plan_qpos_to_qpos, ik_solutions, qpos.copy(), time_step=dt,
-                          planning_time=self.rrt_planning_time)
-        if result["status"] == "Success":
-            return result, "rrt_connect", diag
-        diag["rrt_connect"] = result["status"]
+        for attempt, factor in enumerate((1.0, RRT_RETRY_FACTOR)):
+            if attempt:
+                diag["rrt_retry"] = True
+            result = _planned(self.planner.plan_qpos_to_qpos, ik_solutions, qpos.copy(), time_step=dt,
+                              planning_time=factor * self.rrt_planning_time)
+            if result["status"] == "Success":
+                return result, "rrt_connect", diag
+            diag["rrt_connect"] = result["status"]
         return None, "", diag
 
     def _plan_reaches(self, result: dict, qpos: np.ndarray, goal_base: np.ndarray) -> bool:

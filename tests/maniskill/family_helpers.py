@@ -401,6 +401,13 @@ def drop_test(family: Family, drop_after: Mapping[str, Sequence[str]], dzs: Sequ
     return test
 
 
+#: The expert runs that set up a test's precondition fall back on RRTConnect, whose random
+#: state mplib does not let us seed (and whose limit is wall-clock): a run that misses the
+#: precondition is repeated from the reset, up to this many times in all. What the test
+#: judges is the predicate after the precondition; expert success is measured over 50 seeds.
+PRECONDITION_TRIES = 3
+
+
 def grasp_drop_test(family: Family, held: Mapping[str, Callable[[Any], Any]], *,
                     skip_missing: bool = False) -> Callable:
     """A test over the family's tasks and the phases lift and transfer: play the expert to
@@ -412,15 +419,19 @@ def grasp_drop_test(family: Family, held: Mapping[str, Callable[[Any], Any]], *,
     @pytest.mark.parametrize("after", ["lift", "transfer"])
     def test(sim, name, after):
         task = family.task(name)
-        env = reset(sim, name, 0, task.instruction)
-        phases = task.phases_for(env)
-        if skip_missing and after not in phases:
-            pytest.skip(f"{name} has no {after} phase")
-        idx = phases.index(after)
-        checks = task.phase_checks(env)
-        obj = held[name](env)
-        play_expert(sim, task, idx)
-        assert checks[idx](env) and env.agent.is_grasping(obj)[0]
+        for attempt in range(PRECONDITION_TRIES):
+            env = reset(sim, name, 0, task.instruction)
+            phases = task.phases_for(env)
+            if skip_missing and after not in phases:
+                pytest.skip(f"{name} has no {after} phase")
+            idx = phases.index(after)
+            checks = task.phase_checks(env)
+            obj = held[name](env)
+            play_expert(sim, task, idx)
+            if checks[idx](env) and env.agent.is_grasping(obj)[0]:
+                break
+        else:
+            pytest.fail(f"{name}: the expert missed the {after} phase {PRECONDITION_TRIES} times")
         res = hover(sim, UP_DOWN, ignore_collisions=True)[-1]
         assert not checks[idx](env), f"{name}: {after} predicate still holds after the drop"
         if after == "lift":

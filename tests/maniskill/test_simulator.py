@@ -98,6 +98,29 @@ def test_planner_crash_falls_back_to_rrt_not_a_simulator_error(sim, monkeypatch)
     assert result.info["planner"] == "rrt_connect" and result.status is ExecutionStatus.REACHED
 
 
+def test_rrt_failure_is_retried_with_a_longer_time_limit(sim, monkeypatch):
+    """RRTConnect's limit is wall-clock: a failed first try (as under CPU load) is retried
+    once with RRT_RETRY_FACTOR times the limit; the keyframe is reached, and the info says so."""
+    from lexibench_plugins.maniskill.execution import RRT_RETRY_FACTOR
+
+    sim.reset(SPEC, env_seed=1, instruction="")
+    p0, q0 = _tcp(sim)
+    planner = sim._current.executor.planner
+    real, limits = planner.plan_qpos_to_qpos, []
+
+    def slow_first(*a, planning_time, **k):
+        limits.append(planning_time)
+        return {"status": "RRT Failed. Approximate solution"} if len(limits) == 1 else real(*a, planning_time=planning_time, **k)
+
+    monkeypatch.setattr(planner, "plan_screw", lambda *a, **k: {"status": "screw plan failed"})
+    monkeypatch.setattr(planner, "plan_qpos_to_qpos", slow_first)
+    result = sim.step(KeyframeAction(p0 + np.array([0.05, 0.0, -0.03]), q0, gripper_open=True))
+    base = sim._current.executor.rrt_planning_time
+    assert limits == [base, RRT_RETRY_FACTOR * base]
+    assert result.info["rrt_retry"] is True and result.info["rrt_connect"] == "RRT Failed. Approximate solution"
+    assert result.info["planner"] == "rrt_connect" and result.status is ExecutionStatus.REACHED
+
+
 def test_collision_flag_is_respected(sim):
     """A TCP target at the table top collides with the table unless collisions are ignored."""
     sim.reset(SPEC, env_seed=3, instruction="")
