@@ -1,11 +1,21 @@
-"""Per-sample action codes for ``train policy --subtask-codes`` (the LexiconVLA arm).
+"""Per-sample conditioning for ``train policy --subtask-codes`` (the LexiconVLA arm).
 
-The code of a training keyframe is what the frozen VQAA encoder assigns to the demo segment
-that keyframe executes: the dense robot state from the frame after the previous keyframe
-ended to this keyframe's end (``Demo.phase_starts[k] .. Demo.keyframe_ends[k]``), turned
-into the encoder's normalised 39-D input by the lexicon's featurization
+The paper's protocol (``retrieved_conditioning``, ``train policy --adapter DIR``): the
+subtask instruction of a training keyframe is worded as the planner words it
+(``planner_wording``: ``planners.reference.phrase_plan`` in each of the eight description
+styles, one drawn per sample and step), and its codes are what the frozen scene-aware
+adapter retrieves from the observation at the subtask boundary and that instruction, as at
+evaluation ("Code retrieval uses observations available at the subtask boundary, without
+access to future observations").
+
+The teacher-forced variant (no adapter): the code of a training keyframe is what the frozen
+VQAA encoder assigns to the demo segment that keyframe executes: the dense robot state from
+the frame after the previous keyframe ended to this keyframe's end
+(``Demo.phase_starts[k] .. Demo.keyframe_ends[k]``), turned into the encoder's normalised
+39-D input by the lexicon's featurization
 (``lexibench_plugins.lexicon.dataset.normalize.Normalizer`` with the statistics the lexicon
-checkpoint records). Codes come either from
+checkpoint records). These codes see the future (the segment to execute), which evaluation
+cannot. They come either from
 
 - ``lexicon_conditioning``: that featurization + ``FrozenLexicon`` (hard nearest
   codewords, no noise), or
@@ -78,13 +88,9 @@ def lexicon_conditioning(samples: SampleSet, lexicon_dir: str | Path, cond: Cond
     """Codes from the frozen VQAA encoder (hard nearest codewords) applied to each sample's segment."""
     from lexibench_plugins.lexicon.vqaa.api import FrozenLexicon
 
-    from .samples import read_demos
-
     lex = FrozenLexicon.load(lexicon_dir)
     norm = _normalizer(lex)
-    demos: list[Any] = []
-    for f in samples.meta.get("files", []):
-        demos.extend(read_demos(Path(f), samples.meta.get("per_task")))
+    demos = _sample_demos(samples)
     segs = [segment_inputs(demos[int(i)], int(k), norm) for i, k in zip(samples.demo_id, samples.keyframe)]
     g_all, d_all = [], []
     for i in range(0, len(segs), batch_size):
@@ -100,3 +106,96 @@ def lexicon_conditioning(samples: SampleSet, lexicon_dir: str | Path, cond: Cond
     cond.global_codes = None if g_all[0] is None else np.concatenate(g_all).astype(np.float32)
     cond.detail_codes = None if d_all[0] is None else np.concatenate(d_all).astype(np.float32)
     return cond
+
+
+def planner_wording(samples: SampleSet, cond: Conditioning, demos: list[Any] | None = None) -> Conditioning:
+    """Subtask instructions as the reference planner words them: for every sample, its
+    keyframe's step of ``planners.reference.phrase_plan`` over the demo's phases and objects
+    in each of the eight description styles (``describe.STYLES``; column 0 is ``short``, the
+    planner's default). The paper fine-tunes the policy on the planner's subtask
+    instructions; one fixed "<label> the <object>" wording (``samples.subtask_instruction``)
+    leaves the planner's phrasings out of the policy's training distribution."""
+    from lexibench_plugins.lexicon.dataset.describe import STYLES
+    from lexibench_plugins.planners.reference import phrase_plan
+
+    from .language import encode
+
+    demos = demos if demos is not None else _sample_demos(samples)
+    per_demo: dict[int, list[list[str]]] = {}  # demo -> style -> per-keyframe text
+    texts: list[str] = []
+    where: dict[str, int] = {}
+    choice = np.zeros((len(samples), len(STYLES)), np.int64)
+    for row, (i, k) in enumerate(zip(samples.demo_id, samples.keyframe)):
+        i, k = int(i), int(k)
+        if i not in per_demo:
+            d = demos[i]
+            instruction = samples.instructions[int(samples.instruction_id[row])]
+            objects = (list(d.objects) + [""] * len(d.phases))[: len(d.phases)]
+            per_demo[i] = [phrase_plan(list(d.phases), objects, d.task, instruction, style=st) for st in STYLES]
+        for j, plan in enumerate(per_demo[i]):
+            text = plan[k]
+            if text not in where:
+                where[text] = len(texts)
+                texts.append(text)
+            choice[row, j] = where[text]
+    cond.subtask_embeddings, cond.subtask_texts = encode(texts), texts
+    cond.subtask_choice = choice
+    return cond
+
+
+def retrieved_conditioning(samples: SampleSet, adapter_dir: str | Path, cond: Conditioning,
+                           lexicon_dir: str | Path | None = None, batch_size: int = 64,
+                           log: Any = lambda s: None) -> Conditioning:
+    """Codes as the paper's policy fine-tuning gets them: retrieved by the frozen scene-aware
+    adapter from the observation at the subtask boundary (the sample's keyframe images: no
+    future observation) and the subtask instruction in the planner's wording, one retrieval
+    per description style; the code history of a sample is the retrieved global codes of
+    its demo's earlier subtasks (in the same style). Evaluation retrieves the same way."""
+    from lexibench_plugins.lexicon.adapter import CodeRetriever, load_adapter
+    from lexibench_plugins.lexicon.vqaa.api import FrozenLexicon
+
+    if not Path(adapter_dir).exists():
+        raise LexibenchError(f"no scene-aware adapter at {adapter_dir}")
+    model, meta = load_adapter(adapter_dir)
+    lexicon_dir = lexicon_dir or meta.get("lexicon")
+    if not lexicon_dir:
+        raise LexibenchError(f"the adapter at {adapter_dir} names no codebook checkpoint; pass the lexicon")
+    lex = FrozenLexicon.load(lexicon_dir)
+    retriever = CodeRetriever(model, lex)
+    demos = _sample_demos(samples)
+    if cond.subtask_choice is None:
+        planner_wording(samples, cond, demos)
+    texts = cond.subtask_texts
+    s, k = cond.subtask_choice.shape
+    gi = np.zeros((s, k), np.int64) if model.config.use_global else None
+    di = np.zeros((s, k, model.config.num_detail_codes), np.int64) if model.config.use_detail else None
+    for start in range(0, s, batch_size):
+        rows = np.arange(start, min(s, start + batch_size))
+        images = [{cam: demos[int(samples.demo_id[r])].observations[cam]["rgb"][int(samples.keyframe[r])]
+                   for cam in model.config.cameras if cam in demos[int(samples.demo_id[r])].observations}
+                  for r in rows]
+        visual = retriever.visual_tokens(images)
+        for j in range(k):
+            g, d = retriever.indices(visual, [texts[int(t)] for t in cond.subtask_choice[rows, j]])
+            if gi is not None:
+                gi[rows, j] = g.numpy()
+            if di is not None:
+                di[rows, j] = d.numpy()
+        log(f"  retrieved codes of {rows[-1] + 1}/{s} samples")
+    g_book, d_book = lex.codebooks()
+    cond.global_index, cond.detail_index = gi, di
+    cond.global_codebook = None if gi is None else g_book.numpy().astype(np.float32)
+    cond.detail_codebook = None if di is None else d_book.numpy().astype(np.float32)
+    cond.global_codes = None if gi is None else cond.global_codebook[gi[:, 0]]
+    cond.detail_codes = None if di is None else cond.detail_codebook[di[:, 0]]
+    return cond
+
+
+def _sample_demos(samples: SampleSet) -> list[Any]:
+    """The demos behind ``samples`` in ``demo_id`` order (the files the sample set was built from)."""
+    from .samples import read_demos
+
+    demos: list[Any] = []
+    for f in samples.meta.get("files", []):
+        demos.extend(read_demos(Path(f), samples.meta.get("per_task")))
+    return demos

@@ -10,6 +10,10 @@ from pathlib import Path
 import click
 
 
+#: ``--lexicon``'s default; with ``--adapter`` the adapter's own codebook is used unless one is named.
+DEFAULT_LEXICON = "results/vqaa/default"
+
+
 def _default_demos() -> str:
     return os.environ.get("LEXIBENCH_DEMOS", "demos/atomaction")
 
@@ -27,11 +31,18 @@ def _default_demos() -> str:
 @click.option("--resume", is_flag=True, help="Continue the checkpoint in the output directory.")
 @click.option("--subtask-codes", is_flag=True,
               help="Train the LexiconVLA arm: subtask instructions + frozen VQAA codes through the injector.")
-@click.option("--lexicon", "lexicon_dir", default="results/vqaa/default", show_default=True,
+@click.option("--lexicon", "lexicon_dir", default=DEFAULT_LEXICON, show_default=True,
               help="Frozen lexicon checkpoint for --subtask-codes.")
 @click.option("--codes", "codes_file", type=click.Path(dir_okay=False), default=None,
               help="Precomputed per-sample codes (.npz) for --subtask-codes instead of running the lexicon.")
 @click.option("--subtask-only", is_flag=True, help="With --subtask-codes: the subtask-only control (no codes).")
+@click.option("--adapter", "adapter_dir", type=click.Path(file_okay=False), default=None,
+              help="With --subtask-codes: codes retrieved by this frozen scene-aware adapter at each subtask "
+                   "boundary, as at evaluation (the paper's protocol); without it the VQAA encoder codes the "
+                   "demo segment itself (teacher-forced).")
+@click.option("--wording", type=click.Choice(["planner", "label"]), default="planner", show_default=True,
+              help="With --subtask-codes: subtask instructions as the reference planner words them (its eight "
+                   "description styles, one drawn per sample and step) or as '<label> the <object>'.")
 @click.option("--batch-size", type=click.IntRange(min=1), default=16, show_default=True)
 @click.option("--lr", type=click.FloatRange(min=0, min_open=True), default=5e-4, show_default=True)
 @click.option("--seed", type=int, default=0, show_default=True, help="Sample order, augmentation and init seed.")
@@ -40,21 +51,22 @@ def _default_demos() -> str:
 @click.option("--threads", type=click.IntRange(min=1), default=1, show_default=True, help="torch threads.")
 @click.option("--quiet", is_flag=True, help="No progress bar.")
 def train_policy(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, resume, subtask_codes,
-                 lexicon_dir, codes_file, subtask_only, batch_size, lr, seed, no_augment, options, threads, quiet):
+                 lexicon_dir, codes_file, subtask_only, adapter_dir, wording, batch_size, lr, seed, no_augment,
+                 options, threads, quiet):
     """Train a keyframe backbone on the suite's demos (resumable; checkpoints in safetensors)."""
     from lexibench.cli import _options
     from lexibench.errors import LexibenchError
 
     try:
         _train(backbone, suite_name, demos_dir or _default_demos(), per_task, steps, minutes, out_dir, resume,
-               subtask_codes, lexicon_dir, codes_file, subtask_only, batch_size, lr, seed, not no_augment,
-               _options(None, None, options), threads, quiet)
+               subtask_codes, lexicon_dir, codes_file, subtask_only, adapter_dir, wording, batch_size, lr, seed,
+               not no_augment, _options(None, None, options), threads, quiet)
     except LexibenchError as exc:
         raise click.ClickException(str(exc)) from None
 
 
 def _train(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, resume, subtask_codes, lexicon_dir,
-           codes_file, subtask_only, batch_size, lr, seed, augment, overrides, threads, quiet):
+           codes_file, subtask_only, adapter_dir, wording, batch_size, lr, seed, augment, overrides, threads, quiet):
     from dataclasses import asdict, fields, replace
 
     import torch
@@ -63,7 +75,8 @@ def _train(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, r
     from lexibench.suite import resolve_suite
 
     from . import registry
-    from .codes import lexicon_conditioning, load_codes_file, subtask_conditioning
+    from .codes import (lexicon_conditioning, load_codes_file, planner_wording, retrieved_conditioning,
+                        subtask_conditioning)
     from .injector import InjectorConfig
     from .language import encode
     from .policy import policies_dir
@@ -75,8 +88,12 @@ def _train(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, r
         raise LexibenchError("give a training budget: --steps N or --minutes M")
     if steps is not None and minutes is not None:
         raise LexibenchError("give one training budget, --steps or --minutes, not both")
-    if (subtask_only or codes_file) and not subtask_codes:
-        raise LexibenchError("--subtask-only and --codes go with --subtask-codes")
+    if (subtask_only or codes_file or adapter_dir) and not subtask_codes:
+        raise LexibenchError("--subtask-only, --codes and --adapter go with --subtask-codes")
+    if adapter_dir and (codes_file or subtask_only):
+        raise LexibenchError("--adapter retrieves the codes: it goes with neither --codes nor --subtask-only")
+    if adapter_dir and wording != "planner":
+        raise LexibenchError("--adapter retrieves codes for the planner's wording: drop --wording label")
     cls = registry.model_class(backbone)
     cfg = cls.config_cls()
     known = {f.name for f in fields(cfg)}
@@ -102,7 +119,12 @@ def _train(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, r
     injector, conditioning = None, None
     if subtask_codes:
         conditioning = subtask_conditioning(samples)
-        if not subtask_only:
+        if wording == "planner":
+            planner_wording(samples, conditioning)
+        if adapter_dir:
+            conditioning = retrieved_conditioning(samples, adapter_dir, conditioning,
+                                                  lexicon_dir if lexicon_dir != DEFAULT_LEXICON else None, log=log)
+        elif not subtask_only:
             conditioning = (load_codes_file(codes_file, samples, conditioning) if codes_file
                             else lexicon_conditioning(samples, lexicon_dir, conditioning))
         g, d = conditioning.global_codes, conditioning.detail_codes
@@ -111,7 +133,9 @@ def _train(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, r
                                   use_global=g is not None, use_history=g is not None, use_detail=d is not None)
     ident = json.dumps({"samples": samples.meta.get("key"), "config": cfg.to_dict(),
                         "injector": asdict(injector) if injector else None, "seed": seed, "batch": batch_size,
-                        "lr": lr, "augment": augment, "codes": Path(codes_file).name if codes_file else None},
+                        "lr": lr, "augment": augment, "codes": Path(codes_file).name if codes_file else None,
+                        "adapter": str(adapter_dir) if adapter_dir else None,
+                        "wording": wording if subtask_codes else None},
                        sort_keys=True)
     digest = hashlib.sha256(ident.encode()).hexdigest()[:10]
     out = Path(out_dir) if out_dir else policies_dir(backbone) / f"{suite.name}-{digest}"
@@ -120,6 +144,8 @@ def _train(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, r
     extra = {"train": {"suite": suite.name, "demos": str(demos_dir), "per_task": per_task,
                        "demos_per_task": samples.meta.get("demos_per_task"), "key": samples.meta.get("key"),
                        "subtask_codes": bool(subtask_codes), "subtask_only": bool(subtask_only),
+                       "adapter": str(adapter_dir) if adapter_dir else None,
+                       "wording": wording if subtask_codes else None,
                        "missing_tasks": missing}}
     log(f"training {backbone} on {len(samples)} samples ({len(samples.tasks)} tasks) -> {out}")
     meta = train(backbone, samples, cfg, out, opts, injector=injector, conditioning=conditioning, lang=lang,

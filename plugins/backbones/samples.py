@@ -360,12 +360,29 @@ def proprio_vector(gripper_open: np.ndarray, fingers: np.ndarray, tcp_position: 
 
 @dataclass
 class Conditioning:
-    """What the code injector trains with: per-sample codes and text embeddings."""
+    """What the code injector trains with: per-sample codes and text embeddings.
+
+    Either one conditioning per sample (``subtask_embeddings`` indexed by the samples'
+    ``subtask_id``; ``global_codes`` / ``detail_codes`` per sample), or, with
+    ``subtask_choice``, K alternatives per sample (the planner's description styles; see
+    ``backbones.codes.planner_wording``): ``subtask_choice`` (S, K) indexes
+    ``subtask_embeddings``, and codes retrieved per alternative are ``global_index`` (S, K)
+    / ``detail_index`` (S, K, N_d) into ``global_codebook`` / ``detail_codebook``. An
+    augmented batch draws one alternative per sample; an unaugmented one takes column 0
+    (the reference planner's default style). ``global_codes`` / ``detail_codes`` then hold
+    column 0's codes.
+    """
 
     subtask_embeddings: np.ndarray | None = None  # (n_subtasks, 384)
     global_codes: np.ndarray | None = None  # (S, d_c)
     detail_codes: np.ndarray | None = None  # (S, N_d, d_c)
     max_history: int = 25
+    subtask_choice: np.ndarray | None = None  # (S, K) rows of subtask_embeddings
+    subtask_texts: list[str] | None = None  # the strings behind subtask_embeddings (with subtask_choice)
+    global_index: np.ndarray | None = None  # (S, K)
+    detail_index: np.ndarray | None = None  # (S, K, N_d)
+    global_codebook: np.ndarray | None = None  # (K_g, d_c)
+    detail_codebook: np.ndarray | None = None  # (K_d, d_c)
 
 
 def history_indices(samples: SampleSet, max_history: int) -> np.ndarray:
@@ -432,20 +449,44 @@ def make_batch(samples: SampleSet, idx: np.ndarray, config: BackboneConfig, lang
         "sample_index": torch.from_numpy(idx),
     }
     if conditioning is not None:
-        c = conditioning
-        if c.subtask_embeddings is not None:
-            batch["subtask_lang"] = torch.from_numpy(c.subtask_embeddings[samples.subtask_id[idx]].astype(np.float32))
-        if c.global_codes is not None:
-            batch["global_code"] = torch.from_numpy(c.global_codes[idx].astype(np.float32))
-            if history is not None:
-                h = history[idx]
-                hm = h >= 0
-                codes = c.global_codes[np.where(hm, h, 0)].astype(np.float32) * hm[..., None]
-                batch["code_history"] = torch.from_numpy(codes)
-                batch["code_history_mask"] = torch.from_numpy(hm)
-        if c.detail_codes is not None:
-            batch["detail_codes"] = torch.from_numpy(c.detail_codes[idx].astype(np.float32))
+        batch.update(_conditioning_batch(conditioning, samples, idx, history, rng))
     return batch
+
+
+def _conditioning_batch(c: Conditioning, samples: SampleSet, idx: np.ndarray, history: np.ndarray | None,
+                        rng: np.random.Generator | None) -> dict[str, Any]:
+    """The injector's inputs of samples ``idx`` (drawn after the augmentation, so that a
+    batch's augmentation does not depend on the conditioning)."""
+    import torch
+
+    col = None
+    if c.subtask_choice is not None:
+        k = c.subtask_choice.shape[1]
+        col = rng.integers(k, size=len(idx)) if rng is not None else np.zeros(len(idx), np.int64)
+
+    def global_of(rows: np.ndarray, cols: np.ndarray | None) -> np.ndarray:
+        if c.global_index is not None and cols is not None:
+            return c.global_codebook[c.global_index[rows, cols]]
+        return c.global_codes[rows]
+
+    out: dict[str, Any] = {}
+    if c.subtask_embeddings is not None:
+        ids = c.subtask_choice[idx, col] if col is not None else samples.subtask_id[idx]
+        out["subtask_lang"] = torch.from_numpy(c.subtask_embeddings[ids].astype(np.float32))
+    if c.global_codes is not None:
+        out["global_code"] = torch.from_numpy(global_of(idx, col).astype(np.float32))
+        if history is not None:
+            h = history[idx]
+            hm = h >= 0
+            rows = np.where(hm, h, 0)
+            codes = global_of(rows, None if col is None else np.broadcast_to(col[:, None], rows.shape))
+            out["code_history"] = torch.from_numpy(codes.astype(np.float32) * hm[..., None])
+            out["code_history_mask"] = torch.from_numpy(hm)
+    if c.detail_codes is not None:
+        d = (c.detail_codebook[c.detail_index[idx, col]] if c.detail_index is not None and col is not None
+             else c.detail_codes[idx])
+        out["detail_codes"] = torch.from_numpy(d.astype(np.float32))
+    return out
 
 
 def observation_batch(observations: Sequence[Any], config: BackboneConfig, lang: np.ndarray,

@@ -436,24 +436,35 @@ class CodeRetriever:
         self._text_cache: dict[str, tuple[torch.Tensor, torch.Tensor]] = {}
 
     @torch.no_grad()
-    def __call__(self, images: dict[str, np.ndarray], instruction: str):
+    def visual_tokens(self, images: Sequence[dict[str, np.ndarray]]) -> torch.Tensor:
+        """(B, cameras, tokens, C) frozen tokens of B observations' camera images (HxWx3 uint8)."""
         cfg = self.adapter.config
         per_cam = []
         for cam in cfg.cameras:
-            if cam not in images:
-                raise LexibenchError(f"the adapter needs the {cam!r} camera; the observation has {sorted(images)}")
-            img = np.asarray(images[cam])
-            t = torch.as_tensor(img, dtype=torch.float32)
-            if t.ndim == 3 and t.shape[-1] == 3:  # HxWx3 uint8 -> 3xHxW in [0, 1]
-                t = t.permute(2, 0, 1) / 255.0
-            per_cam.append(self.image_tokenizer(t[None]))
-        visual = torch.stack(per_cam, 1)
-        if instruction not in self._text_cache:
-            self._text_cache[instruction] = self.text_tokenizer([instruction])
-        text, valid = self._text_cache[instruction]
+            batch = []
+            for imgs in images:
+                if cam not in imgs:
+                    raise LexibenchError(f"the adapter needs the {cam!r} camera; the observation has {sorted(imgs)}")
+                t = torch.as_tensor(np.asarray(imgs[cam]), dtype=torch.float32)
+                if t.ndim == 3 and t.shape[-1] == 3:  # HxWx3 uint8 -> 3xHxW in [0, 1]
+                    t = t.permute(2, 0, 1) / 255.0
+                batch.append(t)
+            per_cam.append(self.image_tokenizer(torch.stack(batch)))
+        return torch.stack(per_cam, 1)
+
+    @torch.no_grad()
+    def indices(self, visual: torch.Tensor, instructions: Sequence[str]):
+        """Arg-max code indices (global (B,) or None, detail (B, N_d) or None) of B
+        observations' ``visual`` tokens with one subtask instruction each."""
+        for text in set(instructions) - set(self._text_cache):
+            self._text_cache[text] = self.text_tokenizer([text])
+        text = torch.cat([self._text_cache[t][0] for t in instructions])
+        valid = torch.cat([self._text_cache[t][1] for t in instructions])
         gl, dl = self.adapter(visual, text, valid)
-        g_idx = gl.argmax(-1) if gl is not None else None
-        d_idx = dl.argmax(-1) if dl is not None else None
+        return (gl.argmax(-1) if gl is not None else None), (dl.argmax(-1) if dl is not None else None)
+
+    def __call__(self, images: dict[str, np.ndarray], instruction: str):
+        g_idx, d_idx = self.indices(self.visual_tokens([images]), [instruction])
         g_code, d_code = self.lexicon.lookup(g_idx, d_idx)
         return (None if g_idx is None else int(g_idx[0]), None if d_idx is None else d_idx[0].tolist(),
                 None if g_code is None else g_code[0], None if d_code is None else d_code[0])

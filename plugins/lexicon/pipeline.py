@@ -381,7 +381,10 @@ class Pipeline:
         inputs = {"demos": self.demos_step().key, "tasks": self.seen_tasks(), "per_task": p.train_demos_per_task,
                   "backbone": self.backbone, "config": self.backbone_config().to_dict(), "steps": p.policy_steps,
                   "batch_size": p.policy_batch_size, "seed": p.policy_seed, "kind": kind,
-                  "codebook": self.codebook_step(variant).key if kind == "codes" else None}
+                  "codebook": self.codebook_step(variant).key if kind == "codes" else None,
+                  # codes retrieved by the adapter, subtasks in the planner's wording (the paper's protocol)
+                  "adapter": self.adapter_step(variant).key if kind == "codes" else None,
+                  "wording": "planner" if kind != "base" else None}
         label = f"policy {self.backbone} {kind}" + (f" {variant}" if kind == "codes" else "")
         return Step("policy", inputs, self.root, label)
 
@@ -389,12 +392,14 @@ class Pipeline:
         """A trained policy checkpoint directory: ``base``, ``codes`` (of ``variant``) or ``subtask``."""
         demos = self.demos()
         lexicon_dir = self.codebook(variant or "default") if kind == "codes" else None
+        adapter_dir = self.adapter(variant or "default") if kind == "codes" else None
         step = self.policy_step(kind, variant or "default")
 
         def build(out: Path) -> dict[str, Any]:
             import torch
 
-            from lexibench_plugins.backbones.codes import lexicon_conditioning, subtask_conditioning
+            from lexibench_plugins.backbones.codes import (planner_wording, retrieved_conditioning,
+                                                           subtask_conditioning)
             from lexibench_plugins.backbones.injector import InjectorConfig
             from lexibench_plugins.backbones.language import encode
             from lexibench_plugins.backbones.samples import build_samples, demo_files
@@ -414,9 +419,9 @@ class Pipeline:
             lang = encode(samples.instructions, cache / "text-embeddings.npz")
             injector, conditioning = None, None
             if kind != "base":
-                conditioning = subtask_conditioning(samples)
+                conditioning = planner_wording(samples, subtask_conditioning(samples))
                 if kind == "codes":
-                    conditioning = lexicon_conditioning(samples, lexicon_dir, conditioning)
+                    conditioning = retrieved_conditioning(samples, adapter_dir, conditioning, lexicon_dir)
                     write_sample_codes(samples, conditioning, out / "codes.npz")
                 g, d = conditioning.global_codes, conditioning.detail_codes
                 dim = int(g.shape[-1]) if g is not None else (int(d.shape[-1]) if d is not None else 1)
@@ -432,7 +437,9 @@ class Pipeline:
             extra = {"train": {"suite": self.suite.name, "demos": str(demos), "per_task": p.train_demos_per_task,
                                "demos_per_task": samples.meta.get("demos_per_task"), "key": samples.meta.get("key"),
                                "subtask_codes": kind != "base", "subtask_only": kind == "subtask",
-                               "lexicon": str(lexicon_dir) if lexicon_dir else None, "profile": p.name,
+                               "lexicon": str(lexicon_dir) if lexicon_dir else None,
+                               "adapter": str(adapter_dir) if adapter_dir else None, "wording": "planner",
+                               "profile": p.name,
                                "missing_tasks": [str(m) for m in missing]}}
             self.progress(f"[pipeline]   training {self.backbone} ({kind}) on {len(samples)} samples of "
                           f"{len(files)} seen task(s), {p.policy_steps} steps")
@@ -450,8 +457,8 @@ class Pipeline:
 def write_sample_codes(samples: Any, conditioning: Any, path: Path) -> None:
     """Write the frozen codes of every policy training sample to ``path`` (``.npz`` with the
     sample set's key, for provenance): ``global_codes`` (S, d_c) and ``detail_codes``
-    (S, N_d, d_c) as ``backbones.codes.lexicon_conditioning`` computed them (the VQAA code of
-    the demo segment each sample's keyframe executes).
+    (S, N_d, d_c) as ``backbones.codes.retrieved_conditioning`` retrieved them for the
+    reference planner's default wording (the codes of the other styles are drawn in training).
     """
     import numpy as np
 

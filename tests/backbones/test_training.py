@@ -149,6 +149,12 @@ def test_train_cli_errors_are_one_line(tmp_path):
     r = _cli("train", "policy", "--backbone", "rvt", "--demos", str(tmp_path), "--steps", "1", "--option",
              "bogus=1", env=env)
     assert r.exit_code != 0 and "unknown rvt option(s) ['bogus']" in r.output
+    r = _cli("train", "policy", "--backbone", "rvt", "--demos", str(tmp_path), "--steps", "1", "--adapter",
+             str(tmp_path), env=env)
+    assert r.exit_code != 0 and "go with --subtask-codes" in r.output
+    r = _cli("train", "policy", "--backbone", "rvt", "--demos", str(tmp_path), "--steps", "1", "--subtask-codes",
+             "--subtask-only", "--adapter", str(tmp_path), env=env)
+    assert r.exit_code != 0 and "neither --codes nor --subtask-only" in r.output
 
 
 @pytest.mark.slow

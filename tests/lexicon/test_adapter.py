@@ -191,3 +191,19 @@ def test_real_frozen_encoders_shapes():
     tok, mask = txt(["open the top drawer", "push the red button"])
     assert tok.shape == (2, 77, 384) and mask.shape == (2, 77)
     assert mask[0].sum() >= 5 and not mask[:, 20:].any()
+
+
+def test_batched_retrieval_equals_one_observation_at_a_time():
+    """``indices`` over a batch (what policy training retrieves with) gives each observation
+    the codes that a single call (what evaluation does) gives it."""
+    torch.manual_seed(0)
+    cfg = AdapterConfig(**SMALL)
+    r = CodeRetriever(SceneAwareAdapter(cfg), FakeLexicon(), image_tokenizer=FakeImages(), text_tokenizer=FakeText())
+    rs = np.random.RandomState(1)
+    obs = [{"front": (rs.rand(16, 16, 3) * 255).astype(np.uint8), "wrist": (rs.rand(16, 16, 3) * 255).astype(np.uint8)}
+           for _ in range(5)]
+    texts = ["open the drawer", "grasp the handle", "open the drawer", "push the red button", "lift it"]
+    g, d = r.indices(r.visual_tokens(obs), texts)
+    for i, (o, t) in enumerate(zip(obs, texts)):
+        gi, di, _, _ = r(o, t)
+        assert gi == int(g[i]) and di == d[i].tolist()
