@@ -91,6 +91,24 @@ def test_dead_codes_are_replaced_by_used_codes_plus_tiny_noise():
     assert vq.replace_dead_codes() == 0  # nothing dead, nothing replaced
 
 
+def test_dead_codes_can_be_reseeded_from_the_worst_quantized_inputs():
+    """``source="data"``: dead codes take the last batch's inputs farthest from their codeword,
+    distinct ones while there are enough; used codes stay; the inputs then claim the new codes."""
+    torch.manual_seed(0)
+    vq = NSVQ(5, 2, data_init=False).train()
+    with torch.no_grad():
+        vq.codebook.data = torch.tensor([[0.0, 0.0], [1.0, 0.0], [50.0, 50.0], [60.0, 60.0], [70.0, 70.0]])
+    u = torch.tensor([[0.0, 0.1], [1.0, 0.1], [0.0, 9.0], [1.0, 7.0], [0.0, 5.0], [0.5, 0.0]])
+    vq(u)
+    assert vq.replace_dead_codes(threshold=0.5, noise=0.0, source="data") == 3
+    book = vq.codebook.detach()
+    assert torch.equal(book[:2], torch.tensor([[0.0, 0.0], [1.0, 0.0]]))
+    assert {tuple(r.tolist()) for r in book[2:]} == {(0.0, 9.0), (1.0, 7.0), (0.0, 5.0)}
+    assert set(vq.eval()(u).indices.tolist()) == {0, 1, 2, 3, 4}
+    with pytest.raises(ValueError, match="replacement source"):
+        vq.replace_dead_codes(source="nearby")
+
+
 def test_replacement_and_loss_weight_schedules():
     cfg = tiny_config("default", steps=100, replace_every=10, replace_stop_fraction=0.5, freeze_visual_fraction=0.6,
                       future_ramp_fraction=0.2, lambda_future=0.4, lambda_ag=0.7)

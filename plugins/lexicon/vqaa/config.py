@@ -42,6 +42,8 @@ class VQAAConfig:
     replace_threshold: float = 0.01
     replace_stop_fraction: float = 0.75  # no replacement after this fraction of the steps
     replace_noise: float = 1e-3
+    # "used": NSVQ's rule (a used code + noise); "data": the last batch's worst-quantized inputs
+    replace_from: str = "used"
 
     # --- trajectory encoder (CPU-sized) ---
     hidden_dim: int = 128  # d
@@ -102,6 +104,8 @@ class VQAAConfig:
                                  "(choose efficientnet-lite0 or dinov2)")
         if self.hidden_dim % self.num_heads or (self.hidden_dim // self.num_heads) % 2:
             raise LexibenchError("hidden_dim must split into num_heads heads of even width (RoPE)")
+        if self.replace_from not in ("used", "data"):
+            raise LexibenchError(f"replace_from must be 'used' or 'data', not {self.replace_from!r}")
         if self.visual_dim % self.num_heads:
             raise LexibenchError("visual_dim must be divisible by num_heads")
 

@@ -6,7 +6,7 @@ perturbation as large as the one quantization will cause, and reconstruction gra
 both the encoder (through ``u``) and the selected codeword (through ``||u - e_k*||``) without a
 straight-through estimator, a codebook loss or a commitment loss. Inference uses the hard
 nearest codeword. Unused codewords are replaced on a schedule by used ones plus tiny noise
-(``replace_dead_codes``), as in the reference implementation.
+(``replace_dead_codes``), as in the reference implementation, or (option) by recent inputs.
 """
 
 from __future__ import annotations
@@ -54,6 +54,9 @@ class NSVQ(nn.Module):
         self.register_buffer("usage", torch.zeros(num_codes))
         self.register_buffer("batches", torch.zeros((), dtype=torch.long))
         self.register_buffer("initialized", torch.tensor(not data_init))
+        #: the last training batch's inputs (detached, not saved): where ``replace_dead_codes``
+        #: with ``source="data"`` re-seeds dead codewords
+        self.recent: torch.Tensor | None = None
 
     @torch.no_grad()
     def _data_init(self, flat: torch.Tensor) -> None:
@@ -87,25 +90,39 @@ class NSVQ(nn.Module):
             with torch.no_grad():
                 self.usage += counts.to(self.usage.dtype)
                 self.batches += 1
+                self.recent = u.detach().reshape(-1, self.dim)
         else:
             z = codeword
         return NSVQOutput(z=z, indices=idx, codeword=codeword, perplexity=perplexity_from_counts(counts))
 
     @torch.no_grad()
-    def replace_dead_codes(self, threshold: float = 0.01, noise: float = 1e-3) -> int:
+    def replace_dead_codes(self, threshold: float = 0.01, noise: float = 1e-3, source: str = "used") -> int:
         """Replace codes used fewer than ``threshold`` times per batch since the last call.
 
-        Each dead code becomes a randomly chosen used code plus tiny Gaussian noise (NSVQ's
-        reference rule), so it lands where the data is and can win assignments again. Resets the
-        counters and returns how many codes were replaced.
+        ``source="used"`` (NSVQ's reference rule): each dead code becomes a randomly chosen
+        used code plus tiny Gaussian noise, so it lands where the data is and can win
+        assignments again. ``source="data"``: dead codes take the last training batch's
+        inputs that lie farthest from their nearest codeword (the worst-quantized ones,
+        without repeats while there are enough), plus the same noise; a copy of a used code
+        shares that code's inputs and often dies again, an input vector claims its own.
+        Resets the counters and returns how many codes were replaced.
         """
+        if source not in ("used", "data"):
+            raise ValueError(f"unknown replacement source {source!r} (used or data)")
         batches = int(self.batches)
         if batches == 0:
             return 0
         dead = (self.usage / batches) < threshold
         used = torch.nonzero(~dead).flatten()
         n_dead = int(dead.sum())
-        if n_dead and len(used):
+        if n_dead and source == "data" and self.recent is not None and len(self.recent):
+            recent = self.recent.to(self.codebook.device)
+            err = (recent - self.codebook.data[self.nearest(recent)]).norm(dim=1)
+            order = torch.argsort(err, descending=True)
+            pick = order[torch.arange(n_dead, device=order.device) % len(order)]
+            self.codebook.data[dead] = recent[pick] + noise * torch.randn(n_dead, self.dim,
+                                                                          device=self.codebook.device)
+        elif n_dead and len(used):
             pick = used[torch.randint(0, len(used), (n_dead,), device=used.device)]
             self.codebook.data[dead] = self.codebook.data[pick] + noise * torch.randn(
                 n_dead, self.dim, device=self.codebook.device)

@@ -226,7 +226,7 @@ def train_codebook(config: VQAAConfig | None, dataset, out_dir: str | Path, step
         if replace_due(cfg, step):
             for name, vq in (("global", model.global_vq), ("detail", model.detail_vq)):
                 if vq is not None:
-                    replaced[name] += vq.replace_dead_codes(cfg.replace_threshold, cfg.replace_noise)
+                    replaced[name] += vq.replace_dead_codes(cfg.replace_threshold, cfg.replace_noise, cfg.replace_from)
 
     with _progress(show_progress) as progress:
         task = progress.add_task("train", total=cfg.steps, completed=start_step, info="")
