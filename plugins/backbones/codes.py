@@ -84,13 +84,14 @@ def segment_inputs(demo: Any, k: int, normalizer: Any) -> np.ndarray:
 
 
 def lexicon_conditioning(samples: SampleSet, lexicon_dir: str | Path, cond: Conditioning,
-                         batch_size: int = 64) -> Conditioning:
-    """Codes from the frozen VQAA encoder (hard nearest codewords) applied to each sample's segment."""
+                         batch_size: int = 64, demos: list[Any] | None = None) -> Conditioning:
+    """Codes from the frozen VQAA encoder (hard nearest codewords) applied to each sample's
+    segment; ``demos``: :func:`sample_demos` of ``samples``, when the caller has read them."""
     from lexibench_plugins.lexicon.vqaa.api import FrozenLexicon
 
     lex = FrozenLexicon.load(lexicon_dir)
     norm = _normalizer(lex)
-    demos = _sample_demos(samples)
+    demos = demos if demos is not None else sample_demos(samples)
     segs = [segment_inputs(demos[int(i)], int(k), norm) for i, k in zip(samples.demo_id, samples.keyframe)]
     g_all, d_all = [], []
     for i in range(0, len(segs), batch_size):
@@ -120,7 +121,7 @@ def planner_wording(samples: SampleSet, cond: Conditioning, demos: list[Any] | N
 
     from .language import encode
 
-    demos = demos if demos is not None else _sample_demos(samples)
+    demos = demos if demos is not None else sample_demos(samples)
     per_demo: dict[int, list[list[str]]] = {}  # demo -> style -> per-keyframe text
     texts: list[str] = []
     where: dict[str, int] = {}
@@ -145,24 +146,23 @@ def planner_wording(samples: SampleSet, cond: Conditioning, demos: list[Any] | N
 
 def retrieved_conditioning(samples: SampleSet, adapter_dir: str | Path, cond: Conditioning,
                            lexicon_dir: str | Path | None = None, batch_size: int = 64,
-                           log: Any = lambda s: None) -> Conditioning:
+                           log: Any = lambda s: None, demos: list[Any] | None = None) -> Conditioning:
     """Codes as the paper's policy fine-tuning gets them: retrieved by the frozen scene-aware
     adapter from the observation at the subtask boundary (the sample's keyframe images: no
     future observation) and the subtask instruction in the planner's wording, one retrieval
     per description style; the code history of a sample is the retrieved global codes of
-    its demo's earlier subtasks (in the same style). Evaluation retrieves the same way."""
+    its demo's earlier subtasks (in the same style). Evaluation retrieves the same way.
+    Words the subtasks first (:func:`planner_wording`) unless ``cond`` already has them."""
     from lexibench_plugins.lexicon.adapter import CodeRetriever, load_adapter
     from lexibench_plugins.lexicon.vqaa.api import FrozenLexicon
 
-    if not Path(adapter_dir).exists():
-        raise LexibenchError(f"no scene-aware adapter at {adapter_dir}")
-    model, meta = load_adapter(adapter_dir)
+    model, meta = load_adapter(adapter_dir)  # LexibenchError when missing or corrupt
     lexicon_dir = lexicon_dir or meta.get("lexicon")
     if not lexicon_dir:
         raise LexibenchError(f"the adapter at {adapter_dir} names no codebook checkpoint; pass the lexicon")
     lex = FrozenLexicon.load(lexicon_dir)
     retriever = CodeRetriever(model, lex)
-    demos = _sample_demos(samples)
+    demos = demos if demos is not None else sample_demos(samples)
     if cond.subtask_choice is None:
         planner_wording(samples, cond, demos)
     texts = cond.subtask_texts
@@ -171,9 +171,8 @@ def retrieved_conditioning(samples: SampleSet, adapter_dir: str | Path, cond: Co
     di = np.zeros((s, k, model.config.num_detail_codes), np.int64) if model.config.use_detail else None
     for start in range(0, s, batch_size):
         rows = np.arange(start, min(s, start + batch_size))
-        images = [{cam: demos[int(samples.demo_id[r])].observations[cam]["rgb"][int(samples.keyframe[r])]
-                   for cam in model.config.cameras if cam in demos[int(samples.demo_id[r])].observations}
-                  for r in rows]
+        views = [(demos[int(samples.demo_id[r])].observations, int(samples.keyframe[r])) for r in rows]
+        images = [{cam: obs[cam]["rgb"][k] for cam in model.config.cameras if cam in obs} for obs, k in views]
         visual = retriever.visual_tokens(images)
         for j in range(k):
             g, d = retriever.indices(visual, [texts[int(t)] for t in cond.subtask_choice[rows, j]])
@@ -191,7 +190,7 @@ def retrieved_conditioning(samples: SampleSet, adapter_dir: str | Path, cond: Co
     return cond
 
 
-def _sample_demos(samples: SampleSet) -> list[Any]:
+def sample_demos(samples: SampleSet) -> list[Any]:
     """The demos behind ``samples`` in ``demo_id`` order (the files the sample set was built from)."""
     from .samples import read_demos
 

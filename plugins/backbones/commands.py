@@ -10,7 +10,7 @@ from pathlib import Path
 import click
 
 
-#: ``--lexicon``'s default; with ``--adapter`` the adapter's own codebook is used unless one is named.
+#: ``--lexicon``'s default for the VQAA-encoded codes; with ``--adapter`` the adapter's own codebook is used
 DEFAULT_LEXICON = "results/vqaa/default"
 
 
@@ -31,8 +31,9 @@ def _default_demos() -> str:
 @click.option("--resume", is_flag=True, help="Continue the checkpoint in the output directory.")
 @click.option("--subtask-codes", is_flag=True,
               help="Train the LexiconVLA arm: subtask instructions + frozen VQAA codes through the injector.")
-@click.option("--lexicon", "lexicon_dir", default=DEFAULT_LEXICON, show_default=True,
-              help="Frozen lexicon checkpoint for --subtask-codes.")
+@click.option("--lexicon", "lexicon_dir", default=None,
+              help=f"Frozen lexicon checkpoint for --subtask-codes [default: {DEFAULT_LEXICON}; with --adapter, "
+                   "the codebook the adapter was trained on].")
 @click.option("--codes", "codes_file", type=click.Path(dir_okay=False), default=None,
               help="Precomputed per-sample codes (.npz) for --subtask-codes instead of running the lexicon.")
 @click.option("--subtask-only", is_flag=True, help="With --subtask-codes: the subtask-only control (no codes).")
@@ -76,7 +77,7 @@ def _train(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, r
 
     from . import registry
     from .codes import (lexicon_conditioning, load_codes_file, planner_wording, retrieved_conditioning,
-                        subtask_conditioning)
+                        sample_demos, subtask_conditioning)
     from .injector import InjectorConfig
     from .language import encode
     from .policy import policies_dir
@@ -119,14 +120,19 @@ def _train(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, r
     injector, conditioning = None, None
     if subtask_codes:
         conditioning = subtask_conditioning(samples)
-        if wording == "planner":
-            planner_wording(samples, conditioning)
-        if adapter_dir:
-            conditioning = retrieved_conditioning(samples, adapter_dir, conditioning,
-                                                  lexicon_dir if lexicon_dir != DEFAULT_LEXICON else None, log=log)
-        elif not subtask_only:
-            conditioning = (load_codes_file(codes_file, samples, conditioning) if codes_file
-                            else lexicon_conditioning(samples, lexicon_dir, conditioning))
+        encoded = not (adapter_dir or subtask_only or codes_file)  # VQAA codes of the demo segments
+        demos = sample_demos(samples) if wording == "planner" or encoded else None  # read once
+        if adapter_dir:  # words the subtasks as the planner does, then retrieves their codes
+            conditioning = retrieved_conditioning(samples, adapter_dir, conditioning, lexicon_dir, log=log,
+                                                  demos=demos)
+        else:
+            if wording == "planner":
+                planner_wording(samples, conditioning, demos)
+            if codes_file:
+                conditioning = load_codes_file(codes_file, samples, conditioning)
+            elif encoded:
+                conditioning = lexicon_conditioning(samples, lexicon_dir or DEFAULT_LEXICON, conditioning,
+                                                    demos=demos)
         g, d = conditioning.global_codes, conditioning.detail_codes
         dim = int(g.shape[-1]) if g is not None else (int(d.shape[-1]) if d is not None else 1)
         injector = InjectorConfig(code_dim=dim, num_detail=int(d.shape[1]) if d is not None else 1,

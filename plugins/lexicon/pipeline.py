@@ -419,10 +419,12 @@ class Pipeline:
             lang = encode(samples.instructions, cache / "text-embeddings.npz")
             injector, conditioning = None, None
             if kind != "base":
-                conditioning = planner_wording(samples, subtask_conditioning(samples))
-                if kind == "codes":
+                conditioning = subtask_conditioning(samples)
+                if kind == "codes":  # words the subtasks as the planner does, then retrieves their codes
                     conditioning = retrieved_conditioning(samples, adapter_dir, conditioning, lexicon_dir)
                     write_sample_codes(samples, conditioning, out / "codes.npz")
+                else:
+                    conditioning = planner_wording(samples, conditioning)
                 g, d = conditioning.global_codes, conditioning.detail_codes
                 dim = int(g.shape[-1]) if g is not None else (int(d.shape[-1]) if d is not None else 1)
                 injector = InjectorConfig(code_dim=dim, num_detail=int(d.shape[1]) if d is not None else 1,

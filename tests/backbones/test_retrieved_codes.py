@@ -30,7 +30,7 @@ def _demo(seed: int):
 def two_demos(monkeypatch):
     """Six samples: two demos of three keyframes, the demo files stubbed."""
     demos = [_demo(0), _demo(1)]
-    monkeypatch.setattr(codes, "_sample_demos", lambda samples: demos)
+    monkeypatch.setattr(codes, "sample_demos", lambda samples: demos)
     s = synthetic_samples(6, 64)
     s.instructions = [INSTRUCTION]
     s.demo_id[:] = [0, 0, 0, 1, 1, 1]
