@@ -94,10 +94,13 @@ def test_resume_continues_exactly_where_it_stopped(tmp_path):
     train_codebook(tiny_config("no-v3a", **cfg), ds, split, until=10, show_progress=False)
     with pytest.raises(LexibenchError, match="--resume"):
         train_codebook(tiny_config("no-v3a", **cfg), ds, split, show_progress=False)
-    train_codebook(None, ds, split, steps=20, resume=True, show_progress=False)
-    a, _ = load_checkpoint(straight)
+    resumed = train_codebook(None, ds, split, steps=20, resume=True, show_progress=False)
+    a, meta_a = load_checkpoint(straight)
     b, meta = load_checkpoint(split)
     assert meta["step"] == 20 and [h["step"] for h in meta["history"]] == [5, 10, 15, 20]
+    # the replacement counters cover the whole run, not only the resumed part
+    assert meta["replaced"] == meta_a["replaced"] == resumed["replaced"]
+    assert [h["replaced_detail"] for h in meta["history"]] == [h["replaced_detail"] for h in meta_a["history"]]
     for k, v in a.state_dict().items():
         assert torch.allclose(v, b.state_dict()[k], atol=1e-6), k
 

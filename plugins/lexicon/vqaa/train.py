@@ -156,6 +156,7 @@ def train_codebook(config: VQAAConfig | None, dataset, out_dir: str | Path, step
     """
     out = Path(out_dir)
     start_step, history, state = 0, [], None
+    replaced = {"global": 0, "detail": 0}  # codes replaced over the whole run, kept across --resume
     if resume and (out / "checkpoint.json").exists():
         meta = read_meta(out)
         saved = VQAAConfig.from_dict(meta["config"])
@@ -169,6 +170,7 @@ def train_codebook(config: VQAAConfig | None, dataset, out_dir: str | Path, step
         model.config = cfg
         state = load_training_state(out)
         start_step, history = int(meta["step"]), list(meta.get("history", []))
+        replaced.update(meta.get("replaced", {}))
     else:
         if (out / "checkpoint.json").exists():
             raise LexibenchError(f"{out} already holds a checkpoint; add --resume to continue it, or choose another --out")
@@ -191,12 +193,11 @@ def train_codebook(config: VQAAConfig | None, dataset, out_dir: str | Path, step
 
     def save(step: int) -> None:
         meta = {"step": step, "normalization": normalization, "dataset": dataset_ref,
-                "history": history, "usage": codebook_usage(model)}
+                "history": history, "usage": codebook_usage(model), "replaced": dict(replaced)}
         save_checkpoint(out, model, meta, {"optimizer": opt.state_dict(), "scheduler": sched.state_dict(),
                                            "torch_rng": torch.get_rng_state()})
 
     window: dict[str, list[float]] = {}
-    replaced = {"global": 0, "detail": 0}
     t0, seen = time.perf_counter(), 0
     it = batches(dataset, cfg.batch_size, cfg.seed, start_step)
     end = cfg.steps if until is None else max(start_step, min(until, cfg.steps))
