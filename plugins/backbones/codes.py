@@ -25,6 +25,9 @@ cannot. They come either from
 
 from __future__ import annotations
 
+import hashlib
+import json
+import os
 from pathlib import Path
 from typing import Any
 
@@ -144,15 +147,31 @@ def planner_wording(samples: SampleSet, cond: Conditioning, demos: list[Any] | N
     return cond
 
 
+def _weights_digest(path: str | Path) -> str:
+    """sha256 over the ``*.safetensors`` files of a checkpoint directory (what retrieval depends on)."""
+    h = hashlib.sha256()
+    for f in sorted(Path(path).glob("*.safetensors")):
+        h.update(f.name.encode())
+        with open(f, "rb") as fh:
+            for block in iter(lambda: fh.read(1 << 22), b""):
+                h.update(block)
+    return h.hexdigest()
+
+
 def retrieved_conditioning(samples: SampleSet, adapter_dir: str | Path, cond: Conditioning,
                            lexicon_dir: str | Path | None = None, batch_size: int = 64,
-                           log: Any = lambda s: None, demos: list[Any] | None = None) -> Conditioning:
+                           log: Any = lambda s: None, demos: list[Any] | None = None,
+                           cache_dir: str | Path | None = None) -> Conditioning:
     """Codes as the paper's policy fine-tuning gets them: retrieved by the frozen scene-aware
     adapter from the observation at the subtask boundary (the sample's keyframe images: no
     future observation) and the subtask instruction in the planner's wording, one retrieval
     per description style; the code history of a sample is the retrieved global codes of
     its demo's earlier subtasks (in the same style). Evaluation retrieves the same way.
-    Words the subtasks first (:func:`planner_wording`) unless ``cond`` already has them."""
+    Words the subtasks first (:func:`planner_wording`) unless ``cond`` already has them.
+
+    With ``cache_dir`` the retrieved indices are kept in ``<cache_dir>/<key>.npz``, keyed by
+    the sample set, the adapter's and the lexicon's weights and the subtask texts, so a
+    resumed or repeated training does not retrieve again."""
     from lexibench_plugins.lexicon.adapter import CodeRetriever, load_adapter
     from lexibench_plugins.lexicon.vqaa.api import FrozenLexicon
 
@@ -167,6 +186,17 @@ def retrieved_conditioning(samples: SampleSet, adapter_dir: str | Path, cond: Co
         planner_wording(samples, cond, demos)
     texts = cond.subtask_texts
     s, k = cond.subtask_choice.shape
+    cached = None
+    if cache_dir is not None:
+        ident = json.dumps({"samples": samples.meta.get("key"), "adapter": _weights_digest(adapter_dir),
+                            "lexicon": _weights_digest(lexicon_dir), "texts": list(texts),
+                            "choice": cond.subtask_choice.tolist(), "global": bool(model.config.use_global),
+                            "detail": bool(model.config.use_detail)}, sort_keys=True)
+        cached = Path(cache_dir) / f"retrieved-{hashlib.sha256(ident.encode()).hexdigest()[:16]}.npz"
+        hit = _read_cached_indices(cached, s, k)
+        if hit is not None:
+            log(f"  retrieved codes of {s} samples: cached ({cached})")
+            return _attach_indices(cond, lex, *hit)
     gi = np.zeros((s, k), np.int64) if model.config.use_global else None
     di = np.zeros((s, k, model.config.num_detail_codes), np.int64) if model.config.use_detail else None
     for start in range(0, s, batch_size):
@@ -181,6 +211,29 @@ def retrieved_conditioning(samples: SampleSet, adapter_dir: str | Path, cond: Co
             if di is not None:
                 di[rows, j] = d.numpy()
         log(f"  retrieved codes of {rows[-1] + 1}/{s} samples")
+    if cached is not None:
+        cached.parent.mkdir(parents=True, exist_ok=True)
+        tmp = cached.with_name(cached.stem + ".tmp.npz")
+        np.savez(tmp, **{name: a for name, a in (("global_index", gi), ("detail_index", di)) if a is not None})
+        os.replace(tmp, cached)
+    return _attach_indices(cond, lex, gi, di)
+
+
+def _read_cached_indices(path: Path, s: int, k: int) -> tuple[Any, Any] | None:
+    """The (global_index, detail_index) kept at ``path``, or None when absent or unreadable."""
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            gi = z["global_index"] if "global_index" in z else None
+            di = z["detail_index"] if "detail_index" in z else None
+    except (OSError, ValueError, KeyError, EOFError):
+        return None
+    if (gi is None and di is None) or any(a is not None and a.shape[:2] != (s, k) for a in (gi, di)):
+        return None
+    return gi, di
+
+
+def _attach_indices(cond: Conditioning, lex: Any, gi: Any, di: Any) -> Conditioning:
+    """Set the retrieved indices, the codebooks they index and column 0's codes on ``cond``."""
     g_book, d_book = lex.codebooks()
     cond.global_index, cond.detail_index = gi, di
     cond.global_codebook = None if gi is None else g_book.numpy().astype(np.float32)

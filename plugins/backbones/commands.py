@@ -124,7 +124,7 @@ def _train(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, r
         demos = sample_demos(samples) if wording == "planner" or encoded else None  # read once
         if adapter_dir:  # words the subtasks as the planner does, then retrieves their codes
             conditioning = retrieved_conditioning(samples, adapter_dir, conditioning, lexicon_dir, log=log,
-                                                  demos=demos)
+                                                  demos=demos, cache_dir=artifacts_root() / "cache" / "retrieved-codes")
         else:
             if wording == "planner":
                 planner_wording(samples, conditioning, demos)

@@ -421,7 +421,8 @@ class Pipeline:
             if kind != "base":
                 conditioning = subtask_conditioning(samples)
                 if kind == "codes":  # words the subtasks as the planner does, then retrieves their codes
-                    conditioning = retrieved_conditioning(samples, adapter_dir, conditioning, lexicon_dir)
+                    conditioning = retrieved_conditioning(samples, adapter_dir, conditioning, lexicon_dir,
+                                                          cache_dir=self.root / "cache" / "retrieved-codes")
                     write_sample_codes(samples, conditioning, out / "codes.npz")
                 else:
                     conditioning = planner_wording(samples, conditioning)

@@ -98,6 +98,28 @@ def test_codes_are_retrieved_from_the_subtask_boundary_observation_and_its_instr
     assert np.array_equal(cond.global_codes, book_g.numpy()[cond.global_index[:, 0]])
     assert np.array_equal(cond.detail_codes, book_d.numpy()[cond.detail_index[:, 0]])
 
+    # with a cache, a second retrieval of the same samples, weights and texts reads the file
+    cache = tmp_path / "cache"
+    first = codes.retrieved_conditioning(s, tmp_path / "adapter", codes.planner_wording(s, Conditioning()),
+                                         cache_dir=cache)
+    StubRetriever.calls.clear()
+    again = codes.retrieved_conditioning(s, tmp_path / "adapter", codes.planner_wording(s, Conditioning()),
+                                         cache_dir=cache)
+    assert StubRetriever.calls == [] and len(list(cache.glob("retrieved-*.npz"))) == 1
+    for a, b in ((first.global_index, again.global_index), (first.detail_index, again.detail_index),
+                 (cond.global_index, again.global_index), (first.detail_codes, again.detail_codes)):
+        assert np.array_equal(a, b)
+    # other adapter weights are another key; a damaged cache file is retrieved again
+    (tmp_path / "adapter" / "adapter.safetensors").write_bytes(b"other weights")
+    codes.retrieved_conditioning(s, tmp_path / "adapter", codes.planner_wording(s, Conditioning()), cache_dir=cache)
+    assert StubRetriever.calls and len(list(cache.glob("retrieved-*.npz"))) == 2
+    for f in cache.glob("retrieved-*.npz"):
+        f.write_bytes(b"\x00broken")
+    StubRetriever.calls.clear()
+    repaired = codes.retrieved_conditioning(s, tmp_path / "adapter", codes.planner_wording(s, Conditioning()),
+                                            cache_dir=cache)
+    assert StubRetriever.calls and np.array_equal(repaired.global_index, cond.global_index)
+
 
 def _alternatives(s):
     """Two styles per sample with distinguishable embeddings and codes."""
