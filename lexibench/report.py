@@ -220,19 +220,33 @@ class Tables:
     def group_order(self) -> list[str]:
         return [g for g in GROUPS if g in set(self.groups["group"])]
 
+    def group_titles(self) -> dict[str, str]:
+        """Column title per group: "Seen (18)" when every method covers the same number of tasks
+        there, else the bare title (the cells then carry their own task counts)."""
+        counts = self.groups.groupby("group")["n_tasks"].agg(lambda n: sorted(set(n))).to_dict()
+        return {g: f"{GROUP_TITLES[g]} ({counts[g][0]})" if len(counts[g]) == 1 else GROUP_TITLES[g]
+                for g in self.group_order()}
+
     def main_rows(self) -> tuple[list[str], list[list[str]]]:
         """Header and rows of the main table (method x Unseen/Seen/Overall) with gain rows."""
         order = self.group_order()
-        counts = self.groups.groupby("group")["n_tasks"].max().to_dict()
-        header = ["Method"] + [f"{GROUP_TITLES[g]} ({counts[g]})" for g in order] + ["episodes"]
+        titles = self.group_titles()
+        header = ["Method"] + [titles[g] for g in order] + ["episodes"]
         rows = []
         done = self.results.records.groupby("method").size().to_dict()
         for m in self.results.methods:
             g = self.groups[self.groups.method == m.label].set_index("group")
             if g.empty:
                 continue
-            rows.append([m.label] + [fmt_ms(g.loc[k, "mean"], g.loc[k, "std"]) if k in g.index else "-"
-                                     for k in order] + [f"{done.get(m.label, 0)}/{m.planned}"])
+
+            def cell(k: str) -> str:
+                if k not in g.index:
+                    return "-"
+                text = fmt_ms(g.loc[k, "mean"], g.loc[k, "std"])
+                n = int(g.loc[k, "n_tasks"])
+                return text if titles[k] != GROUP_TITLES[k] else f"{text} ({n} task{'s' * (n != 1)})"
+
+            rows.append([m.label] + [cell(k) for k in order] + [f"{done.get(m.label, 0)}/{m.planned}"])
             for _, c in self.comparisons[self.comparisons.method == m.label].groupby("base", sort=False):
                 c = c.set_index("group")
                 rows.append([f"  gain vs {c['base'].iloc[0]}"] +
@@ -319,9 +333,8 @@ def render_latex(tables: Tables) -> str:
     best = {g: _best([cells.get((m, g), (float("nan"),))[0] for m in methods]) for g in order}
     out.append(r"\begin{tabular}{l" + "c" * len(order) + "}")
     out.append(r"\toprule")
-    counts = tables.groups.groupby("group")["n_tasks"].max().to_dict()
-    out.append(r"\textbf{Method} & " + " & ".join(rf"\textbf{{{GROUP_TITLES[g]} ({counts[g]})}}" for g in order)
-               + r" \\")
+    titles = tables.group_titles()
+    out.append(r"\textbf{Method} & " + " & ".join(rf"\textbf{{{titles[g]}}}" for g in order) + r" \\")
     out.append(r"\midrule")
     for m in methods:
         row = [_tex_escape(m)]

@@ -184,3 +184,21 @@ def test_batched_scenes_give_the_same_records_as_one_by_one(td_env, tmp_path):
         outs.append(_strip(_records(out)))
     # the simulator option differs (so the configs differ); the episodes must not
     assert outs[0] == outs[1] and len(outs[0]) == 30
+
+
+def test_table_of_runs_over_different_tasks_counts_tasks_per_cell(td_env, tmp_path):
+    from lexibench.report import build_tables
+
+    write_suite(tmp_path / "suites", episodes=2, seeds=(0,))
+    runs = []
+    for tasks in ("reach", "reach,grasp"):
+        out = tmp_path / tasks.replace(",", "-")
+        r = lexibench("run", "--suite", "tiny", "--backbone", "oracle", "--tasks", tasks, "--out", str(out),
+                      "--quiet", env=td_env)
+        assert r.returncode == 0, r.stderr
+        runs.append(str(out))
+    header, rows = build_tables(runs).main_rows()
+    # Seen has one task in both runs; Overall has 1 and 2, so no single count fits its title
+    assert header[1:-1] == ["Unseen (1)", "Seen (1)", "Overall"], header
+    assert rows[0][3].endswith("(1 task)") and rows[1][3].endswith("(2 tasks)"), rows
+    assert build_tables(runs[1:]).main_rows()[0][1:-1] == ["Unseen (1)", "Seen (1)", "Overall (2)"]
