@@ -235,3 +235,22 @@ def test_command_errors_are_one_line_without_traceback(tmp_path, capsys):
                            "--synthetic"], capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2
     assert proc.stderr.strip() == f"Error: checkpoint {tmp_path / 'nope'} does not exist"
+
+
+def test_linear_probe_counts_unconverged_folds_instead_of_warning(recwarn):
+    import numpy as np
+
+    from lexibench_plugins.lexicon.vqaa.analyze import linear_probe
+
+    rng = np.random.default_rng(0)
+    X = rng.normal(size=(60, 200))  # more dimensions than samples: separable folds
+    y = np.repeat(np.arange(3), 20)
+    groups = np.tile(np.arange(6), 10)
+    with pytest.MonkeyPatch.context() as mp:
+        import sklearn.linear_model
+
+        real = sklearn.linear_model.LogisticRegression
+        mp.setattr(sklearn.linear_model, "LogisticRegression", lambda **kw: real(**{**kw, "max_iter": 1}))
+        res = linear_probe(X, y, groups)
+    assert res["unconverged_folds"] == 5 and 0 <= res["accuracy"] <= 1
+    assert not [w for w in recwarn if "converge" in str(w.message)]

@@ -71,8 +71,12 @@ def linear_probe(X: np.ndarray, y: np.ndarray, groups: np.ndarray, n_splits: int
     n_groups = len(np.unique(groups))
     if n_groups < 2:
         return {"skipped": f"needs at least 2 tasks for grouped cross-validation, found {n_groups}"}
+    import warnings
+
+    from sklearn.exceptions import ConvergenceWarning
+
     k = min(n_splits, n_groups)
-    correct = majority = total = 0
+    correct = majority = total = unconverged = 0
     for train, test in GroupKFold(n_splits=k).split(X, y, groups):
         labels, counts = np.unique(y[train], return_counts=True)
         majority += int((y[test] == labels[counts.argmax()]).sum())
@@ -81,9 +85,18 @@ def linear_probe(X: np.ndarray, y: np.ndarray, groups: np.ndarray, n_splits: int
             correct += int((y[test] == labels[0]).sum())
             continue
         probe = make_pipeline(StandardScaler(), LogisticRegression(max_iter=2000, random_state=seed))
-        probe.fit(X[train], y[train])
+        with warnings.catch_warnings(record=True) as caught:  # counted in the result, not printed per fold
+            warnings.simplefilter("always", ConvergenceWarning)
+            probe.fit(X[train], y[train])
+        unconverged += any(issubclass(w.category, ConvergenceWarning) for w in caught)
+        for w in caught:
+            if not issubclass(w.category, ConvergenceWarning):
+                warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
         correct += int((probe.predict(X[test]) == y[test]).sum())
-    return {"folds": k, "n": total, "accuracy": round(correct / total, 4), "majority": round(majority / total, 4)}
+    out = {"folds": k, "n": total, "accuracy": round(correct / total, 4), "majority": round(majority / total, 4)}
+    if unconverged:  # lbfgs stopped at max_iter (separable folds): the probe is still a valid classifier
+        out["unconverged_folds"] = unconverged
+    return out
 
 
 def _tsne_plot(features: np.ndarray, codebook: np.ndarray, assigned: np.ndarray, counts: np.ndarray,
