@@ -254,3 +254,20 @@ def test_linear_probe_counts_unconverged_folds_instead_of_warning(recwarn):
         res = linear_probe(X, y, groups)
     assert res["unconverged_folds"] == 5 and 0 <= res["accuracy"] <= 1
     assert not [w for w in recwarn if "converge" in str(w.message)]
+
+
+def test_a_checkpoint_from_before_replace_from_resumes_with_nsvqs_rule(trained, tmp_path):
+    import shutil
+
+    from lexibench_plugins.lexicon.vqaa.checkpoint import read_meta
+    from lexibench_plugins.lexicon.vqaa.config import VQAAConfig
+
+    assert VQAAConfig().replace_from == "data"
+    src, _ = trained
+    old = tmp_path / "old"
+    shutil.copytree(src, old)
+    meta = json.loads((old / "checkpoint.json").read_text())
+    del meta["config"]["replace_from"]
+    (old / "checkpoint.json").write_text(json.dumps(meta))
+    assert read_meta(old)["config"]["replace_from"] == "used"
+    assert load_checkpoint(old)[0].config.replace_from == "used"

@@ -65,6 +65,8 @@ def read_meta(path: str | Path) -> dict[str, Any]:
         raise LexibenchError(f"corrupt VQAA checkpoint {d}: cannot read {META} ({exc})") from None
     if not isinstance(meta, dict) or meta.get("format") != FORMAT or "config" not in meta:
         raise LexibenchError(f"corrupt VQAA checkpoint {d}: {META} is not a {FORMAT} record")
+    if isinstance(meta["config"], dict):  # written before the option existed: NSVQ's rule was the one used
+        meta["config"].setdefault("replace_from", "used")
     return meta
 
 

@@ -42,8 +42,10 @@ class VQAAConfig:
     replace_threshold: float = 0.01
     replace_stop_fraction: float = 0.75  # no replacement after this fraction of the steps
     replace_noise: float = 1e-3
-    # "used": NSVQ's rule (a used code + noise); "data": the last batch's worst-quantized inputs
-    replace_from: str = "used"
+    # "data": the last batch's worst-quantized inputs (default: on the 50-task build it keeps 35/36
+    # and 125/192 codes in use on held-out segments at two seeds, against 23/36 and 25/192 with
+    # "used", NSVQ's reference rule of a used code + noise; docs/vqaa.md)
+    replace_from: str = "data"
 
     # --- trajectory encoder (CPU-sized) ---
     hidden_dim: int = 128  # d
