@@ -167,7 +167,8 @@ def paired_comparison(df: pd.DataFrame, base: str, other: str, rng_seed: int = 0
 
 def default_pairs(results: Results, baseline: str | None = None) -> list[tuple[str, str]]:
     """Which methods to compare: everything against ``baseline`` if given, else each
-    lexicon arm against the arm of the same backbone without it."""
+    lexicon arm against the arm of the same backbone without it, from the same run when that
+    run has one (runs over other tasks share no episodes with it)."""
     labels = [m.label for m in results.methods]
     if baseline is not None:
         results.method(baseline)
@@ -177,6 +178,7 @@ def default_pairs(results: Results, baseline: str | None = None) -> list[tuple[s
         if not m.lexicon:
             continue
         bases = [o for o in results.methods if not o.lexicon and o.backbone == m.backbone]
+        bases.sort(key=lambda o: o.run != m.run)  # stable: the same run's base first
         if bases:
             pairs.append((bases[0].label, m.label))
     return pairs

@@ -202,3 +202,20 @@ def test_table_of_runs_over_different_tasks_counts_tasks_per_cell(td_env, tmp_pa
     assert header[1:-1] == ["Unseen (1)", "Seen (1)", "Overall"], header
     assert rows[0][3].endswith("(1 task)") and rows[1][3].endswith("(2 tasks)"), rows
     assert build_tables(runs[1:]).main_rows()[0][1:-1] == ["Unseen (1)", "Seen (1)", "Overall (2)"]
+
+
+def test_each_lexicon_arm_is_compared_with_the_base_of_its_own_run():
+    import pandas as pd
+
+    from lexibench.report import Method, Results, default_pairs
+
+    methods = [Method(f"{arm} [{run}]", arm, run, "rvt", arm == "lexicon", 10)
+               for run in ("seen-run", "unseen-run") for arm in ("base", "lexicon")]
+    results = Results(pd.DataFrame(), methods, {})
+    assert default_pairs(results) == [("base [seen-run]", "lexicon [seen-run]"),
+                                      ("base [unseen-run]", "lexicon [unseen-run]")]
+    # a run without a base of its own falls back to another run's
+    results = Results(pd.DataFrame(), methods[:3], {})
+    assert default_pairs(results)[-1] == ("base [seen-run]", "lexicon [seen-run]")
+    results = Results(pd.DataFrame(), [methods[0], methods[3]], {})
+    assert default_pairs(results) == [("base [seen-run]", "lexicon [unseen-run]")]
