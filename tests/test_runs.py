@@ -214,8 +214,8 @@ def test_each_lexicon_arm_is_compared_with_the_base_of_its_own_run():
     results = Results(pd.DataFrame(), methods, {})
     assert default_pairs(results) == [("base [seen-run]", "lexicon [seen-run]"),
                                       ("base [unseen-run]", "lexicon [unseen-run]")]
-    # a run without a base of its own falls back to another run's
     results = Results(pd.DataFrame(), methods[:3], {})
     assert default_pairs(results)[-1] == ("base [seen-run]", "lexicon [seen-run]")
+    # a run without a base of its own falls back to another run's
     results = Results(pd.DataFrame(), [methods[0], methods[3]], {})
     assert default_pairs(results) == [("base [seen-run]", "lexicon [unseen-run]")]
