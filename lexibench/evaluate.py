@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
+from . import atomic
 from .errors import LexibenchError
 from .executors import Executor, make_executor
 from .plugins import Registry, get_registry
@@ -106,10 +107,9 @@ def write_ablation_plots(tables: Any, run_dir: Path, full_arm: str | None = None
         ax.set_title(title)
         ax.legend()
         fig.tight_layout()
-        tmp = path.with_name(path.stem + ".tmp.png")
-        fig.savefig(tmp, dpi=120)
+        with atomic.atomic_path(path, suffix=".png") as tmp:
+            fig.savefig(tmp, dpi=120)
         plt.close(fig)
-        os.replace(tmp, path)
         return path
 
     size_points = [(float(lbl[1:]), f"codebook {lbl}") for lbl, _ in CODEBOOK_SIZE_ARMS]

@@ -26,7 +26,7 @@ import subprocess
 from pathlib import Path
 from typing import Any, Iterator
 
-from . import __version__
+from . import __version__, atomic
 from .errors import RunStoreError
 
 MANIFEST = "manifest.json"
@@ -80,13 +80,7 @@ def environment_info() -> dict[str, Any]:
 
 
 def _atomic_write_json(path: Path, data: dict[str, Any]) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    with open(tmp, "w") as f:
-        json.dump(data, f, indent=2, sort_keys=False, default=str)
-        f.write("\n")
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
+    atomic.write_json(path, data, fsync=True, indent=2, sort_keys=False, default=str)
 
 
 def read_records(path: str | os.PathLike) -> list[dict[str, Any]]:

@@ -38,6 +38,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from . import atomic
 from .errors import LexibenchError
 from .protocol import EpisodeKey, RunConfig, WorkItem
 
@@ -371,13 +372,7 @@ def save_video(record: dict[str, Any], run_dir: str | os.PathLike) -> dict[str, 
         return record
     rel = video_relpath(record["arm"], record["key"])
     path = Path(run_dir) / rel
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp")
-    with open(tmp, "wb") as f:
-        f.write(data)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
+    atomic.write_bytes(path, data, fsync=True)
     record["video"] = rel
     return record
 

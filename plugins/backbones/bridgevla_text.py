@@ -10,12 +10,13 @@ at most ``max_tokens``). Cached per (string, max_tokens) in memory and optionall
 
 from __future__ import annotations
 
-import os
 import threading
 from pathlib import Path
 from typing import Iterable
 
 import numpy as np
+
+from lexibench import atomic
 
 TEXT_DIM = 384
 
@@ -67,8 +68,4 @@ def preload(texts: Iterable[str], max_tokens: int, cache_file: str | Path | None
     token_embeddings(texts, max_tokens)
     if cache_file is not None:
         emb, pad = token_embeddings(texts, max_tokens)
-        path = Path(cache_file)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f"{path.name}.tmp{os.getpid()}.npz")  # per process: caches are shared
-        np.savez(tmp, texts=np.array(texts), lengths=(~pad).sum(1), embeddings=emb)
-        os.replace(tmp, path)
+        atomic.save_npz(cache_file, texts=np.array(texts), lengths=(~pad).sum(1), embeddings=emb)

@@ -27,12 +27,12 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from lexibench import atomic
 from lexibench.errors import LexibenchError
 
 from .samples import Conditioning, SampleSet
@@ -212,10 +212,8 @@ def retrieved_conditioning(samples: SampleSet, adapter_dir: str | Path, cond: Co
                 di[rows, j] = d.numpy()
         log(f"  retrieved codes of {rows[-1] + 1}/{s} samples")
     if cached is not None:
-        cached.parent.mkdir(parents=True, exist_ok=True)
-        tmp = cached.with_name(cached.stem + ".tmp.npz")
-        np.savez(tmp, **{name: a for name, a in (("global_index", gi), ("detail_index", di)) if a is not None})
-        os.replace(tmp, cached)
+        atomic.save_npz(cached, **{name: a for name, a in (("global_index", gi), ("detail_index", di))
+                                   if a is not None})
     return _attach_indices(cond, lex, gi, di)
 
 

@@ -18,6 +18,7 @@ from typing import Iterable
 
 import numpy as np
 
+from lexibench import atomic
 from lexibench.errors import LexibenchError
 
 #: Width of the sentence embedding.
@@ -68,8 +69,5 @@ def encode(texts: Iterable[str], cache_file: str | Path | None = None) -> np.nda
 
 
 def _write_cache(path: Path) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
     keys = sorted(_MEMORY)
-    tmp = path.with_name(f"{path.name}.tmp{os.getpid()}.npz")  # per process: caches are shared
-    np.savez(tmp, texts=np.array(keys), embeddings=np.stack([_MEMORY[k] for k in keys]))
-    os.replace(tmp, path)
+    atomic.save_npz(path, texts=np.array(keys), embeddings=np.stack([_MEMORY[k] for k in keys]))

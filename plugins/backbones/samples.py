@@ -32,6 +32,7 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 
+from lexibench import atomic
 from lexibench.errors import LexibenchError
 
 from .base import KEYFRAME_ONEHOT, PROPRIO_DIM, BackboneConfig
@@ -99,12 +100,9 @@ class SampleSet:
 
     def save(self, path: Path) -> None:
         """Atomic ``.npz`` write."""
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f"{path.name}.tmp{os.getpid()}.npz")  # per process: caches are shared
-        np.savez(tmp, **{k: getattr(self, k) for k in self.ARRAYS},
-                 tables=np.array(json.dumps({"instructions": self.instructions, "subtasks": self.subtasks,
-                                             "tasks": self.tasks, "meta": self.meta})))
-        os.replace(tmp, path)
+        atomic.save_npz(path, **{k: getattr(self, k) for k in self.ARRAYS},
+                        tables=np.array(json.dumps({"instructions": self.instructions, "subtasks": self.subtasks,
+                                                    "tasks": self.tasks, "meta": self.meta})))
 
     @classmethod
     def load(cls, path: Path) -> "SampleSet":
@@ -202,11 +200,8 @@ def scene_facts(demos: Sequence[Any], cache_file: Path | None = None,
         finally:
             sim.close()
         if cache_file is not None:
-            cache_file.parent.mkdir(parents=True, exist_ok=True)
-            tmp = cache_file.with_name(f"{cache_file.name}.tmp{os.getpid()}")
-            tmp.write_text(json.dumps({"instructions": {f"{t}|{s}": v for (t, s), v in instr.items()},
-                                       "robot_ids": robot}, indent=1))
-            os.replace(tmp, cache_file)
+            atomic.write_json(cache_file, {"instructions": {f"{t}|{s}": v for (t, s), v in instr.items()},
+                                           "robot_ids": robot}, indent=1)
     return instr, robot
 
 

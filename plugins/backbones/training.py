@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -28,6 +27,7 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
+from lexibench import atomic
 from lexibench.errors import LexibenchError
 
 from .injector import InjectorConfig
@@ -80,19 +80,13 @@ def batch_indices(num_samples: int, batch_size: int, seed: int, step: int) -> np
 
 
 # -- checkpoints -----------------------------------------------------------------------
-def _atomic_write_bytes(path: Path, data: bytes) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_bytes(data)
-    os.replace(tmp, path)
-
-
 def save_checkpoint(out_dir: Path, model: Any, optimizer: Any, meta: Mapping[str, Any]) -> None:
     """Write the three checkpoint files (each atomically; the JSON last marks completion)."""
     from safetensors.torch import save as st_save
 
     out_dir.mkdir(parents=True, exist_ok=True)
     state = {k: v.detach().contiguous().clone() for k, v in model.state_dict().items()}
-    _atomic_write_bytes(out_dir / "model.safetensors", st_save(state))
+    atomic.write_bytes(out_dir / "model.safetensors", st_save(state))
     opt_tensors, opt_scalars = {}, {}
     if optimizer is not None:
         sd = optimizer.state_dict()
@@ -102,9 +96,9 @@ def save_checkpoint(out_dir: Path, model: Any, optimizer: Any, meta: Mapping[str
                     opt_tensors[f"{pid}.{k}"] = v.detach().contiguous().clone()
                 else:
                     opt_scalars[f"{pid}.{k}"] = float(v)
-    _atomic_write_bytes(out_dir / "optimizer.safetensors", st_save(opt_tensors))
+    atomic.write_bytes(out_dir / "optimizer.safetensors", st_save(opt_tensors))
     body = {**meta, "format": CHECKPOINT_FORMAT, "optimizer_scalars": opt_scalars}
-    _atomic_write_bytes(out_dir / "checkpoint.json", json.dumps(body, indent=2).encode())
+    atomic.write_bytes(out_dir / "checkpoint.json", json.dumps(body, indent=2).encode())
 
 
 def read_meta(ckpt_dir: str | Path) -> dict[str, Any]:

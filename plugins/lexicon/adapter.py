@@ -28,7 +28,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -39,6 +38,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from lexibench import atomic
 from lexibench.errors import LexibenchError
 
 CONFIG_FILE = "adapter_config.json"
@@ -384,14 +384,10 @@ def save_adapter(out_dir: str | Path, model: SceneAwareAdapter, meta: dict[str, 
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    for name, text in ((CONFIG_FILE, json.dumps(model.config.to_dict(), indent=2)),
-                       (META_FILE, json.dumps(meta, indent=2, default=str))):
-        tmp = out / (name + ".partial")
-        tmp.write_text(text)
-        os.replace(tmp, out / name)
-    tmp = out / (WEIGHTS_FILE + ".partial")
-    save_file({k: v.contiguous() for k, v in model.state_dict().items()}, str(tmp))
-    os.replace(tmp, out / WEIGHTS_FILE)
+    atomic.write_json(out / CONFIG_FILE, model.config.to_dict(), indent=2)
+    atomic.write_json(out / META_FILE, meta, indent=2, default=str)
+    with atomic.atomic_path(out / WEIGHTS_FILE) as tmp:
+        save_file({k: v.contiguous() for k, v in model.state_dict().items()}, str(tmp))
     return out
 
 

@@ -40,6 +40,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
 
+from lexibench import atomic
 from lexibench.errors import LexibenchError
 
 from .profiles import Profile, resolve_profile
@@ -75,9 +76,7 @@ def cache_key(kind: str, inputs: Mapping[str, Any]) -> str:
 
 
 def _atomic_json(path: Path, data: Any) -> None:
-    tmp = path.with_name(path.name + f".tmp{os.getpid()}")
-    tmp.write_text(json.dumps(data, indent=2, default=str))
-    os.replace(tmp, path)
+    atomic.write_json(path, data, indent=2, default=str)
 
 
 @dataclass
@@ -471,9 +470,7 @@ def write_sample_codes(samples: Any, conditioning: Any, path: Path) -> None:
         arrays["global_codes"] = conditioning.global_codes
     if conditioning.detail_codes is not None:
         arrays["detail_codes"] = conditioning.detail_codes
-    tmp = path.with_name(path.stem + ".tmp.npz")
-    np.savez(tmp, **arrays)
-    os.replace(tmp, path)
+    atomic.save_npz(path, **arrays)
 
 
 def trainable_backbones() -> set[str]:

@@ -28,12 +28,12 @@ statistics; computing them over ``split="all"`` would restore the paper's choice
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
 import numpy as np
 
+from lexibench import atomic
 from lexibench.errors import LexibenchError
 
 #: The paper's epsilon_norm (lower bound of both denominators).
@@ -166,9 +166,7 @@ class Normalizer:
 def save_stats(path: str | Path, stats: Mapping[str, Any]) -> Path:
     """Write ``stats`` as JSON, atomically."""
     path = Path(path)
-    tmp = path.with_name(path.name + ".partial")
-    tmp.write_text(json.dumps(stats, indent=1))
-    os.replace(tmp, path)
+    atomic.write_json(path, stats, indent=1)
     return path
 
 

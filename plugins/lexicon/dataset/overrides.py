@@ -20,13 +20,12 @@ An empty file (or ``[]``) holds no overrides.
 from __future__ import annotations
 
 import numbers
-import os
-import tempfile
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
 import yaml
 
+from lexibench import atomic
 from lexibench.errors import LexibenchError
 
 #: Keys an entry may carry besides task / env_seed / boundaries (ignored when loading).
@@ -125,13 +124,4 @@ def write_mismatch_list(path: str | Path, rows: Iterable[Mapping[str, Any]]) -> 
         lines.append("- " + yaml.safe_dump(e, default_flow_style=True, sort_keys=False, width=10_000).strip() + "\n")
     if not entries:
         lines.append("[]\n")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".partial", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write("".join(lines))
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    atomic.write_text(path, "".join(lines))

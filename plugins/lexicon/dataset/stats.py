@@ -10,6 +10,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from lexibench import atomic
+
 from . import store
 
 
@@ -130,12 +132,9 @@ def plot(c: dict[str, Any], path: str | Path) -> Path:
     ax1.legend(handles=[Patch(color=task_color[t], label=f"{t} ({c['per_task'][t]})") for t in tasks],
                loc="lower right", fontsize=6, ncol=2 if len(tasks) > 12 else 1, frameon=False, title="tasks",
                title_fontsize=7)
-    tmp = path.with_name(path.stem + ".partial.png")
-    fig.savefig(tmp, dpi=110)
+    with atomic.atomic_path(path, suffix=".png") as tmp:
+        fig.savefig(tmp, dpi=110)
     plt.close(fig)
-    import os
-
-    os.replace(tmp, path)
     return path
 
 

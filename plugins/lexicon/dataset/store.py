@@ -27,6 +27,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from lexibench import atomic
 from lexibench.errors import LexibenchError
 
 FORMAT_VERSION = 1
@@ -67,10 +68,7 @@ def holdout_fraction(task: str, env_seed: int, seed: int = 0) -> float:
 def atomic_write_text(path: str | Path, text: str) -> Path:
     """Write ``text`` to a temporary name next to ``path`` and rename it into place."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".partial")
-    tmp.write_text(text)
-    os.replace(tmp, path)
+    atomic.write_text(path, text)
     return path
 
 
@@ -147,9 +145,8 @@ def write_index(root: str | Path, rows: Sequence[Mapping[str, Any]], styles: Seq
               "end_frame", "start_obs", "end_obs", "start_offset", "end_offset"):
         df[c] = df[c].astype("int64")
     path = Path(root) / "index.parquet"
-    tmp = path.with_name(path.name + ".partial")
-    df.to_parquet(tmp, index=False)
-    os.replace(tmp, path)
+    with atomic.atomic_path(path) as tmp:
+        df.to_parquet(tmp, index=False)
     return path
 
 

@@ -14,10 +14,10 @@ Any missing or unreadable part raises one :class:`~lexibench.errors.LexibenchErr
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 from typing import Any
 
+from lexibench import atomic
 from lexibench.errors import LexibenchError
 
 FORMAT = "lexibench-vqaa"
@@ -39,16 +39,12 @@ def save_checkpoint(path: str | Path, model, meta: dict[str, Any], training_stat
     d = Path(path)
     d.mkdir(parents=True, exist_ok=True)
     meta = {"format": FORMAT, "version": VERSION, "config": model.config.to_dict(), **meta}
-    tmp = d / (WEIGHTS + ".tmp")
-    save_model(model, str(tmp))
-    os.replace(tmp, d / WEIGHTS)
+    with atomic.atomic_path(d / WEIGHTS) as tmp:
+        save_model(model, str(tmp))
     if training_state is not None:
-        tmp = d / (OPTIM + ".tmp")
-        torch.save(training_state, tmp)
-        os.replace(tmp, d / OPTIM)
-    tmp = d / (META + ".tmp")
-    tmp.write_text(json.dumps(meta, indent=2, default=str))
-    os.replace(tmp, d / META)  # last: a checkpoint.json means the weights beside it are complete
+        with atomic.atomic_path(d / OPTIM) as tmp:
+            torch.save(training_state, tmp)
+    atomic.write_json(d / META, meta, indent=2, default=str)  # last: a checkpoint.json means the weights beside it are complete
     return d
 
 
