@@ -158,28 +158,40 @@ def _weights_digest(path: str | Path) -> str:
     return h.hexdigest()
 
 
+def open_retrieval(adapter_dir: str | Path, lexicon_dir: str | Path | None = None) -> tuple[Any, Any, Path]:
+    """The frozen adapter and the lexicon whose codes it retrieves (``lexicon_dir``, else the
+    codebook the adapter was trained on): (adapter, FrozenLexicon, lexicon directory).
+    LexibenchError when either is missing or corrupt."""
+    from lexibench_plugins.lexicon.adapter import load_adapter
+    from lexibench_plugins.lexicon.vqaa.api import FrozenLexicon
+
+    model, meta = load_adapter(adapter_dir)
+    lexicon_dir = lexicon_dir or meta.get("lexicon")
+    if not lexicon_dir:
+        raise LexibenchError(f"the adapter at {adapter_dir} names no codebook checkpoint; pass the lexicon")
+    return model, FrozenLexicon.load(lexicon_dir), Path(lexicon_dir)
+
+
 def retrieved_conditioning(samples: SampleSet, adapter_dir: str | Path, cond: Conditioning,
                            lexicon_dir: str | Path | None = None, batch_size: int = 64,
                            log: Any = lambda s: None, demos: list[Any] | None = None,
-                           cache_dir: str | Path | None = None) -> Conditioning:
+                           cache_dir: str | Path | None = None,
+                           opened: tuple[Any, Any, Path] | None = None) -> Conditioning:
     """Codes as the paper's policy fine-tuning gets them: retrieved by the frozen scene-aware
     adapter from the observation at the subtask boundary (the sample's keyframe images: no
     future observation) and the subtask instruction in the planner's wording, one retrieval
     per description style; the code history of a sample is the retrieved global codes of
     its demo's earlier subtasks (in the same style). Evaluation retrieves the same way.
     Words the subtasks first (:func:`planner_wording`) unless ``cond`` already has them.
+    ``opened``: what :func:`open_retrieval` returned for these directories (a caller that
+    checked them before building the samples).
 
     With ``cache_dir`` the retrieved indices are kept in ``<cache_dir>/<key>.npz``, keyed by
     the sample set, the adapter's and the lexicon's weights and the subtask texts, so a
     resumed or repeated training does not retrieve again."""
-    from lexibench_plugins.lexicon.adapter import CodeRetriever, load_adapter
-    from lexibench_plugins.lexicon.vqaa.api import FrozenLexicon
+    from lexibench_plugins.lexicon.adapter import CodeRetriever
 
-    model, meta = load_adapter(adapter_dir)  # LexibenchError when missing or corrupt
-    lexicon_dir = lexicon_dir or meta.get("lexicon")
-    if not lexicon_dir:
-        raise LexibenchError(f"the adapter at {adapter_dir} names no codebook checkpoint; pass the lexicon")
-    lex = FrozenLexicon.load(lexicon_dir)
+    model, lex, lexicon_dir = opened or open_retrieval(adapter_dir, lexicon_dir)
     retriever = CodeRetriever(model, lex)
     demos = demos if demos is not None else sample_demos(samples)
     if cond.subtask_choice is None:

@@ -76,8 +76,8 @@ def _train(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, r
     from lexibench.suite import resolve_suite
 
     from . import registry
-    from .codes import (lexicon_conditioning, load_codes_file, planner_wording, retrieved_conditioning,
-                        sample_demos, subtask_conditioning)
+    from .codes import (lexicon_conditioning, load_codes_file, open_retrieval, planner_wording,
+                        retrieved_conditioning, sample_demos, subtask_conditioning)
     from .injector import InjectorConfig
     from .language import encode
     from .policy import policies_dir
@@ -106,6 +106,8 @@ def _train(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, r
     except (TypeError, ValueError) as exc:
         raise LexibenchError(f"bad {backbone} option: {exc}") from None
     suite = resolve_suite(suite_name)
+    # a missing or corrupt adapter/lexicon fails here, before minutes of sample building
+    opened = open_retrieval(adapter_dir, lexicon_dir) if adapter_dir else None
     files, missing = demo_files(demos_dir, [t.name for t in suite.tasks])
     log = (lambda s: None) if quiet else click.echo
     if not files:
@@ -124,7 +126,8 @@ def _train(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, r
         demos = sample_demos(samples) if wording == "planner" or encoded else None  # read once
         if adapter_dir:  # words the subtasks as the planner does, then retrieves their codes
             conditioning = retrieved_conditioning(samples, adapter_dir, conditioning, lexicon_dir, log=log,
-                                                  demos=demos, cache_dir=artifacts_root() / "cache" / "retrieved-codes")
+                                                  demos=demos, cache_dir=artifacts_root() / "cache" / "retrieved-codes",
+                                                  opened=opened)
         else:
             if wording == "planner":
                 planner_wording(samples, conditioning, demos)

@@ -155,6 +155,10 @@ def test_train_cli_errors_are_one_line(tmp_path):
     r = _cli("train", "policy", "--backbone", "rvt", "--demos", str(tmp_path), "--steps", "1", "--subtask-codes",
              "--subtask-only", "--adapter", str(tmp_path), env=env)
     assert r.exit_code != 0 and "neither --codes nor --subtask-only" in r.output
+    # the adapter is checked before the demos are read (an empty demo folder would fail later)
+    r = _cli("train", "policy", "--backbone", "rvt", "--demos", str(tmp_path), "--steps", "1", "--subtask-codes",
+             "--adapter", str(tmp_path / "no-adapter"), env=env)
+    assert r.exit_code != 0 and "no adapter checkpoint" in r.output and "Traceback" not in r.output
 
 
 @pytest.mark.slow
