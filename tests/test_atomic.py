@@ -41,3 +41,14 @@ def test_fsync_and_suffix(tmp_path):
         assert tmp.name.endswith(".png")
         tmp.write_bytes(b"\x89PNG")
     assert atomic.write_bytes(tmp_path / "b", b"x", fsync=True).read_bytes() == b"x"
+
+
+def test_the_written_file_has_the_umask_permissions_not_a_temporary_files_0600(tmp_path):
+    import os
+
+    old = os.umask(0o022)
+    try:
+        mode = atomic.write_text(tmp_path / "shared.json", "{}").stat().st_mode & 0o777
+    finally:
+        os.umask(old)
+    assert mode == 0o644
