@@ -43,6 +43,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from lexibench import atomic
 from lexibench.errors import LexibenchError
 from lexibench.interfaces import (EpisodeContext, ExecutionStatus, KeyframeAction, Observation, Policy, Subtask,
                                   TaskSpec)
@@ -394,10 +395,9 @@ def plot_probe(runs: Sequence[str | Path], out_png: str | Path) -> Path:
     ax.set_title("Full-task vs atomic success")
     fig.tight_layout()
     out = Path(out_png)
-    tmp = out.with_suffix(".partial.png")
-    fig.savefig(tmp, dpi=120)
+    with atomic.atomic_path(out, suffix=".png") as tmp:
+        fig.savefig(tmp, dpi=120)
     plt.close(fig)
-    tmp.replace(out)
     return out
 
 

@@ -33,6 +33,7 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
+from lexibench import atomic
 from lexibench.errors import LexibenchError
 
 from . import store
@@ -192,7 +193,7 @@ def process_task(job: TaskJob) -> dict[str, Any]:
     record = {"task": job.task, "fingerprint": job.fingerprint, "demos": len(demos), "samples": len(rows),
               "rows": rows, "per_demo": per_demo, "mismatches": mismatches, "styles": styles,
               "description_sources": description_sources, "seconds": round(time.perf_counter() - t0, 2)}
-    store.atomic_write_text(work / f"{job.task}.json", json.dumps(record))
+    atomic.write_text(work / f"{job.task}.json", json.dumps(record))
     return record
 
 
@@ -497,7 +498,7 @@ def build_dataset(out_dir: str | Path, suite: str = DEFAULT_SUITE, demos_dir: st
     write_mismatch_list(root / "mismatches.yaml", all_mismatches)
     manifest = _manifest(suite_obj, root, ddir, records, rows, per_task, describer, absent, styles, val_fraction,
                          split_seed)
-    store.atomic_write_text(root / "manifest.json", json.dumps(manifest, indent=1))
+    atomic.write_text(root / "manifest.json", json.dumps(manifest, indent=1))
     return manifest
 
 

@@ -93,9 +93,9 @@ def granularity_cmd(dataset_dir, families, json_path):
     result = compare(dataset_dir, [f.strip() for f in families.split(",") if f.strip()])
     click.echo(render(result))
     if json_path:
-        from .store import atomic_write_text
+        from lexibench import atomic
 
-        atomic_write_text(json_path, json.dumps(result, indent=2))
+        atomic.write_text(json_path, json.dumps(result, indent=2))
 
 
 def attach(cli: click.Group) -> None:

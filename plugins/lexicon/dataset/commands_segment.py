@@ -6,16 +6,11 @@ Only click is imported here; numpy and h5py load when the command runs.
 
 from __future__ import annotations
 
-from pathlib import Path
 
 import click
 
 from lexibench import atomic
 from lexibench.errors import LexibenchError
-
-
-def _write_json_atomic(path: Path, payload: dict) -> None:
-    atomic.write_json(path, payload, indent=1)
 
 
 @click.command("segment-eval")
@@ -51,9 +46,9 @@ def segment_eval(demos_path: str, tol: int, overrides_path: str | None, tasks: t
     result = evaluate(demos, tol=tol, max_retries=max_retries, overrides=overrides)
     click.echo(format_evaluation(result))
     if json_path:
-        _write_json_atomic(Path(json_path), {**result, "command": {"demos": str(demos_path), "tol": tol,
-                                                                   "overrides": overrides_path,
-                                                                   "tasks": list(tasks)}})
+        atomic.write_json(json_path, {**result, "command": {"demos": str(demos_path), "tol": tol,
+                                                            "overrides": overrides_path, "tasks": list(tasks)}},
+                          indent=1)
     if mismatches_path:
         write_mismatch_list(mismatches_path, result["mismatches"])
         click.echo(f"{len(result['mismatches'])} mismatching demo(s) listed in {mismatches_path}")

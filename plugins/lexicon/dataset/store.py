@@ -65,13 +65,6 @@ def holdout_fraction(task: str, env_seed: int, seed: int = 0) -> float:
     return int.from_bytes(digest[:8], "big") / 2.0 ** 64
 
 
-def atomic_write_text(path: str | Path, text: str) -> Path:
-    """Write ``text`` to a temporary name next to ``path`` and rename it into place."""
-    path = Path(path)
-    atomic.write_text(path, text)
-    return path
-
-
 def write_sample(parent: Any, path: str, state: Mapping[str, np.ndarray],
                  views: Mapping[str, Mapping[str, np.ndarray]], attrs: Mapping[str, Any]) -> None:
     """Write one sample group at ``path`` under the open h5py group ``parent``."""
