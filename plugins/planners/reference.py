@@ -20,7 +20,12 @@ PLAN follows the paper's PLAN prompt without a VLM:
 
 MONITOR: NEXT once the active subtask has had its expected number of keyframes (one per
 phase: every expert keyframe is one atomic-action phase), CONTINUE before that. It works
-with any simulator; it cannot see failures, so it never asks for RETRY or REPLAN.
+with any simulator and sees no images, so by default it cannot see failures and never asks
+for RETRY or REPLAN. With ``grasp_check`` it also reads the finger opening that the
+proprioception holds (a real robot's gripper reports it too): a gripper commanded closed
+whose fingers have closed on nothing (:func:`holding_nothing`) while the plan has a grasp at
+or before the active step means the grasp missed or the object slipped -> RETRY from that
+grasp's approach (the privileged monitor's rule, judged from what the policy sees).
 """
 
 from __future__ import annotations
@@ -31,12 +36,20 @@ import sys
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
+import numpy as np
+
 from lexibench.errors import LexibenchError
 from lexibench.interfaces import (Decision, EpisodeContext, MonitorDecision, Observation, Planner, Subtask)
 
 from .prompts import ACTION_VERBS
 
-__all__ = ["ReferencePlanner", "decompose_instruction", "phrase_plan", "repetition_count"]
+__all__ = ["EMPTY_GRIP_WIDTH", "ReferencePlanner", "decompose_instruction", "holding_nothing", "phrase_plan",
+           "repetition_count"]
+
+#: Summed finger opening (m) below which a closed gripper holds nothing. Measured on the
+#: 51 tasks' expert demos (20 each): closed on air the Panda's fingers read 0.0000-0.0001;
+#: holding, never below 0.0084 (open_drawer's handle; most objects 0.015-0.056).
+EMPTY_GRIP_WIDTH = 0.004
 
 _NUMBERS = {"one": 1, "two": 2, "three": 3, "four": 4, "five": 5, "six": 6, "single": 1, "both": 2}
 _STOP = {"the", "a", "an", "it", "them", "of", "and", "to", "on", "onto", "in", "into", "up", "from", "with", "at",
@@ -238,6 +251,18 @@ def label_phrasing(label: str, obj: str) -> str:
     return subtask_instruction(label, _words(obj))
 
 
+def holding_nothing(observation: Observation, width: float = EMPTY_GRIP_WIDTH) -> bool:
+    """True when the gripper is commanded closed and its fingers closed on nothing.
+
+    False when the gripper is open or the proprioception lacks the finger positions.
+    """
+    proprio = observation.proprio or {}
+    fingers = proprio.get("finger_positions")
+    if proprio.get("gripper_open", True) or fingers is None:
+        return False
+    return float(np.sum(np.asarray(fingers, dtype=np.float64))) < width
+
+
 class ReferencePlanner(Planner):
     """Offline PLAN from the reference action sequence; MONITOR by keyframe counts.
 
@@ -245,13 +270,20 @@ class ReferencePlanner(Planner):
     phrasing cache), ``style`` (the description style phrasing new steps, default short;
     ``label``: "<label> the <object>", the policies' training wording, see :data:`LABEL_STYLE`),
     ``keyframes_per_subtask`` (expected keyframes of a subtask, default 1), ``prior``
-    (``reference`` or ``instruction``: the decomposition prior to start from).
+    (``reference`` or ``instruction``: the decomposition prior to start from),
+    ``grasp_check`` (RETRY a grasp whose fingers closed on nothing, default off) and
+    ``empty_grip_width`` (its threshold in metres, :data:`EMPTY_GRIP_WIDTH`).
     """
 
     needs_simulator = False
 
     def __init__(self, phrasings: str | None = None, style: str = "short", keyframes_per_subtask: int = 1,
-                 prior: str = "reference"):
+                 prior: str = "reference", grasp_check: bool = False, empty_grip_width: float = EMPTY_GRIP_WIDTH):
+        if not isinstance(grasp_check, bool):
+            raise LexibenchError(f"reference planner: grasp_check must be true or false, not {grasp_check!r}")
+        if not 0.0 < float(empty_grip_width) < 0.08:
+            raise LexibenchError("reference planner: empty_grip_width must be in (0, 0.08) metres "
+                                 f"(the Panda opens to 0.08), not {empty_grip_width}")
         if prior not in ("reference", "instruction"):
             raise LexibenchError(f"reference planner: prior must be reference or instruction, not {prior!r}")
         if int(keyframes_per_subtask) < 1:
@@ -262,6 +294,8 @@ class ReferencePlanner(Planner):
         self.keyframes_per_subtask = int(keyframes_per_subtask)
         self.initial_prior = prior
         self.prior = prior
+        self.grasp_check = grasp_check
+        self.empty_grip_width = float(empty_grip_width)
         self.context: EpisodeContext | None = None
         self._reference: tuple[list[str], list[str]] | None = None
 
@@ -339,13 +373,32 @@ class ReferencePlanner(Planner):
     # --------------------------------------------------------------- MONITOR
     def monitor(self, observation: Observation, plan: Sequence[Subtask], active: int, trigger: str,
                 state: Mapping[str, Any]) -> MonitorDecision:
-        """NEXT after the subtask's expected keyframes, else CONTINUE."""
+        """RETRY a lost grasp (with ``grasp_check``); else NEXT after the subtask's expected keyframes,
+        else CONTINUE."""
+        if self.grasp_check:
+            lost = self.lost_grasp(observation, plan, active)
+            if lost is not None:
+                return lost
         elapsed = int(state.get("elapsed_keyframes", 0))
         if elapsed >= self.keyframes_per_subtask:
             return MonitorDecision(Decision.NEXT, None, f"{elapsed} keyframes spent, expected {self.keyframes_per_subtask}")
         return MonitorDecision(Decision.CONTINUE, None, f"{elapsed} of {self.keyframes_per_subtask} keyframes")
 
+    def lost_grasp(self, observation: Observation, plan: Sequence[Subtask], active: int) -> MonitorDecision | None:
+        """RETRY from the approach of the last grasp at or before ``active`` when the gripper is
+        closed on nothing; None when no grasp precedes the step or the fingers hold something."""
+        grasps = [k for k in range(min(active, len(plan) - 1) + 1) if plan[k].action == "grasp"]
+        if not grasps or not holding_nothing(observation, self.empty_grip_width):
+            return None
+        g = grasps[-1]
+        back = g - 1 if g > 0 and plan[g - 1].action == "approach" else g
+        width = 1000.0 * float(np.sum(observation.proprio["finger_positions"]))
+        return MonitorDecision(Decision.RETRY, back, f"gripper closed on nothing ({width:.1f} mm) since grasp step {g}")
+
     def describe(self) -> dict[str, Any]:
         """Configuration for the manifest."""
-        return {"planner": "reference", "phrasings": self.phrasings, "style": self.style,
-                "keyframes_per_subtask": self.keyframes_per_subtask, "prior": self.initial_prior}
+        out = {"planner": "reference", "phrasings": self.phrasings, "style": self.style,
+               "keyframes_per_subtask": self.keyframes_per_subtask, "prior": self.initial_prior}
+        if self.grasp_check:
+            out.update(grasp_check=True, empty_grip_width=self.empty_grip_width)
+        return out

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from lexibench.errors import LexibenchError
@@ -103,6 +104,39 @@ def test_monitor_advances_after_the_expected_keyframes(monkeypatch):
     plan = [Subtask("a", "approach")]
     assert p.monitor(OBS, plan, 0, "heartbeat", {"elapsed_keyframes": 1}).decision == Decision.CONTINUE
     assert p.monitor(OBS, plan, 0, "heartbeat", {"elapsed_keyframes": 2}).decision == Decision.NEXT
+
+
+def _grip(open_, fingers):
+    return Observation("put the ball in the hoop", 3, proprio={"gripper_open": open_,
+                                                               "finger_positions": np.array(fingers, np.float32)})
+
+
+def test_grasp_check_retries_a_grasp_closed_on_nothing(monkeypatch):
+    plan = [Subtask(f"{a} it", a) for a in FakeMS.phases]  # approach, grasp, lift, transfer, place
+    empty, held, opened = _grip(False, [0.0, 0.00005]), _grip(False, [0.0042, 0.0042]), _grip(True, [0.04, 0.04])
+    off = planner_with_fake_task(monkeypatch)
+    on = planner_with_fake_task(monkeypatch, grasp_check=True)
+    for p in (off, on):
+        p.reset(ctx())
+    state = {"elapsed_keyframes": 1}
+    # off (the default): keyframe counts only, whatever the fingers say
+    assert off.monitor(empty, plan, 2, "heartbeat", state).decision == Decision.NEXT
+    # on: a closed hand holding nothing on a step after the grasp -> back to the grasp's approach
+    d = on.monitor(empty, plan, 3, "heartbeat", state)
+    assert (d.decision, d.target) == (Decision.RETRY, 0) and "closed on nothing" in d.reason
+    assert on.monitor(empty, plan, 1, "gripper_change", state).target == 0  # the grasp itself missed
+    # holding the thinnest demo object (8.4 mm), an open hand, or no grasp yet: the keyframe rule
+    assert on.monitor(held, plan, 3, "heartbeat", state).decision == Decision.NEXT
+    assert on.monitor(opened, plan, 4, "prolonged_execution", state).decision == Decision.NEXT
+    assert on.monitor(empty, plan, 0, "heartbeat", state).decision == Decision.NEXT
+    assert on.monitor(OBS, plan, 3, "heartbeat", state).decision == Decision.NEXT  # no finger readings
+    # a grasp with no approach before it is retried itself
+    assert on.monitor(empty, plan[1:], 2, "heartbeat", state).target == 0
+    assert on.describe()["grasp_check"] is True and "grasp_check" not in off.describe()
+    with pytest.raises(LexibenchError, match="grasp_check"):
+        ReferencePlanner(grasp_check="yes")
+    with pytest.raises(LexibenchError, match="empty_grip_width"):
+        ReferencePlanner(empty_grip_width=0.1)
 
 
 def test_phrasing_cache_is_used_first(tmp_path, monkeypatch):
