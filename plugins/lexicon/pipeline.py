@@ -488,10 +488,13 @@ def prepare_arms(arms: Sequence[Any], suite: Any, profile: str | None, progress:
 
     Arms whose backbone is not trainable here (an expert, a test double) are left alone, and
     so is an arm that already names its ``checkpoint`` (and, for a lexicon arm, its
-    ``adapter``). Without ``profile`` only lexicon arms are prepared, at
-    :data:`~.profiles.DEFAULT_PROFILE` scale; a base-only run keeps its default checkpoint
-    lookup. Returns the profile's evaluation plan (``profile``, ``seeds``, ``episodes``) when a
-    profile was given or an arm was prepared, else None.
+    ``adapter``). Without ``profile`` a run with a lexicon arm is prepared at
+    :data:`~.profiles.DEFAULT_PROFILE` scale, its base arms included (``run --lexicon`` on a
+    fresh clone: the base must be trained on the same demos, order and budget as the lexicon
+    arm it is paired with, not looked up among the user's own checkpoints); a run without
+    one keeps its default checkpoint lookup. Returns the profile's evaluation plan
+    (``profile``, ``seeds``, ``episodes``) when a profile was given or an arm was prepared,
+    else None.
     """
     if profile is None and not any(a.lexicon for a in arms):
         for a in arms:
@@ -506,8 +509,6 @@ def prepare_arms(arms: Sequence[Any], suite: Any, profile: str | None, progress:
         wo = arm.wrapper_options
         wo.pop(CODEBOOK_VARIANT_OPTION, None)
         if arm.backbone not in trainable:
-            continue
-        if profile is None and not arm.lexicon:
             continue
         pipe = pipes.setdefault(arm.backbone, Pipeline(suite, arm.backbone, prof, progress, root))
         if needs.policy == "codes" and not wo.get("adapter"):

@@ -281,6 +281,22 @@ def test_prepare_arms_fills_checkpoints_per_arm(tmp_path, monkeypatch):
     with pytest.raises(LexibenchError, match="unknown profile"):
         pipeline.prepare_arms([mine], resolve_suite("smoke"), "nope", lambda s: None, root=tmp_path)
 
+    # `run --lexicon` with no --profile (the headline command on a fresh clone): the base arm is
+    # the pipeline's base policy too, trained beside the lexicon arm, never a checkpoint lookup
+    from lexibench.evaluate import lexicon_run_arms
+
+    built.clear()
+    base, lex = lexicon_run_arms("rvt", None, "lexiconvla", {})
+    plan = pipeline.prepare_arms([base, lex], resolve_suite("smoke"), None, lambda s: None, root=tmp_path)
+    assert plan == {"profile": "quick", "seeds": [0], "episodes": 5}
+    assert base.backbone_options == {"checkpoint": "P/base/None"}
+    assert lex.backbone_options == {"checkpoint": "P/codes/default"}
+    assert ("policy", "base", None) in built and ("adapter", "default") in built
+    # a base-only run without --profile is not prepared (its default checkpoint lookup stands)
+    alone = ArmConfig("rvt", "rvt")
+    assert pipeline.prepare_arms([alone], resolve_suite("smoke"), None, lambda s: None, root=tmp_path) is None
+    assert alone.backbone_options == {}
+
 
 # --------------------------------------------------------------------------- the command line
 def test_run_lexicon_evaluates_two_arms_on_one_plan(fake_env, tmp_path):
