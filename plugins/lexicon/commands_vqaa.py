@@ -153,10 +153,11 @@ def analyze_codebook_cmd(ckpt, dataset_dir, synthetic, synthetic_segments, split
     from .vqaa.config import VQAAConfig
 
     cfg = VQAAConfig.from_dict(read_meta(ckpt)["config"])  # checks the checkpoint before building data
+    n_threads = _set_threads(threads)  # before the first torch op, as in training
     # a different seed from training's default, so synthetic analysis segments are fresh samples
     ds, _, _ = _dataset(dataset_dir, synthetic, synthetic_segments, cfg.image_size, False, split, cfg.seed + 1)
     out_dir = Path(out) if out else checkpoint_dir(ckpt) / "analysis"
-    with threadpool_limits(limits=_set_threads(threads)):  # scikit-learn's OpenMP/BLAS pools too
+    with threadpool_limits(limits=n_threads):  # scikit-learn's OpenMP/BLAS pools too
         result = analyze_codebook(ckpt, ds, out_dir, euler_steps=euler_steps, tsne=not no_tsne)
     if as_json:
         click.echo(json.dumps(result, indent=2))
