@@ -31,7 +31,7 @@ import numpy as np
 from lexibench.errors import LexibenchError
 from lexibench.interfaces import Decision, EpisodeContext, MonitorDecision, Observation, Subtask
 
-from .reference import ReferencePlanner
+from .reference import ReferencePlanner, grasp_retry_target
 
 __all__ = ["PrivilegedPlanner", "HOLD_ACTIONS"]
 
@@ -108,9 +108,8 @@ class PrivilegedPlanner(ReferencePlanner):
         if label in HOLD_ACTIONS:
             grasps = [k for k in range(active) if k < len(self.labels) and self.labels[k] == "grasp"]
             if grasps and not self._holds(grasps[-1]):
-                g = grasps[-1]
-                back = g - 1 if g > 0 and self.labels[g - 1] == "approach" else g
-                return MonitorDecision(Decision.RETRY, back, "object no longer held")
+                return MonitorDecision(Decision.RETRY, grasp_retry_target(self.labels, grasps[-1]),
+                                       "object no longer held")
         if trigger in ("gripper_change", "prolonged_execution"):
             return MonitorDecision(Decision.RETRY, None, f"{label or 'step'} not achieved after {trigger}")
         return MonitorDecision(Decision.CONTINUE, None, f"{label or 'step'} in progress")

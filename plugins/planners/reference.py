@@ -23,7 +23,8 @@ phase: every expert keyframe is one atomic-action phase), CONTINUE before that. 
 with any simulator and sees no images, so by default it cannot see failures and never asks
 for RETRY or REPLAN. With ``grasp_check`` it also reads the finger opening that the
 proprioception holds (a real robot's gripper reports it too): a gripper commanded closed
-whose fingers have closed on nothing (:func:`holding_nothing`) while the plan has a grasp at
+whose fingers have closed on nothing (:func:`closed_finger_opening` below
+:data:`EMPTY_GRIP_WIDTH`) while the plan has a grasp at
 or before the active step means the grasp missed or the object slipped -> RETRY from that
 grasp's approach (the privileged monitor's rule, judged from what the policy sees).
 """
@@ -43,8 +44,8 @@ from lexibench.interfaces import (Decision, EpisodeContext, MonitorDecision, Obs
 
 from .prompts import ACTION_VERBS
 
-__all__ = ["EMPTY_GRIP_WIDTH", "ReferencePlanner", "decompose_instruction", "holding_nothing", "phrase_plan",
-           "repetition_count"]
+__all__ = ["EMPTY_GRIP_WIDTH", "ReferencePlanner", "closed_finger_opening", "decompose_instruction",
+           "grasp_retry_target", "phrase_plan", "repetition_count"]
 
 #: Summed finger opening (m) below which a closed gripper holds nothing. Measured on the
 #: 51 tasks' expert demos (20 each): closed on air the Panda's fingers read 0.0000-0.0001;
@@ -251,16 +252,19 @@ def label_phrasing(label: str, obj: str) -> str:
     return subtask_instruction(label, _words(obj))
 
 
-def holding_nothing(observation: Observation, width: float = EMPTY_GRIP_WIDTH) -> bool:
-    """True when the gripper is commanded closed and its fingers closed on nothing.
-
-    False when the gripper is open or the proprioception lacks the finger positions.
-    """
+def closed_finger_opening(observation: Observation) -> float | None:
+    """Summed finger opening (m) of a gripper commanded closed; None when it is open or the
+    proprioception lacks the finger positions."""
     proprio = observation.proprio or {}
     fingers = proprio.get("finger_positions")
     if proprio.get("gripper_open", True) or fingers is None:
-        return False
-    return float(np.sum(np.asarray(fingers, dtype=np.float64))) < width
+        return None
+    return float(np.sum(np.asarray(fingers, dtype=np.float64)))
+
+
+def grasp_retry_target(actions: Sequence[str], grasp: int) -> int:
+    """The step a lost grasp at ``grasp`` is retried from: its approach when one precedes it."""
+    return grasp - 1 if grasp > 0 and actions[grasp - 1] == "approach" else grasp
 
 
 class ReferencePlanner(Planner):
@@ -387,13 +391,14 @@ class ReferencePlanner(Planner):
     def lost_grasp(self, observation: Observation, plan: Sequence[Subtask], active: int) -> MonitorDecision | None:
         """RETRY from the approach of the last grasp at or before ``active`` when the gripper is
         closed on nothing; None when no grasp precedes the step or the fingers hold something."""
-        grasps = [k for k in range(min(active, len(plan) - 1) + 1) if plan[k].action == "grasp"]
-        if not grasps or not holding_nothing(observation, self.empty_grip_width):
+        actions = [st.action for st in plan]
+        grasps = [k for k in range(min(active, len(plan) - 1) + 1) if actions[k] == "grasp"]
+        opening = closed_finger_opening(observation)
+        if not grasps or opening is None or opening >= self.empty_grip_width:
             return None
         g = grasps[-1]
-        back = g - 1 if g > 0 and plan[g - 1].action == "approach" else g
-        width = 1000.0 * float(np.sum(observation.proprio["finger_positions"]))
-        return MonitorDecision(Decision.RETRY, back, f"gripper closed on nothing ({width:.1f} mm) since grasp step {g}")
+        return MonitorDecision(Decision.RETRY, grasp_retry_target(actions, g),
+                               f"gripper closed on nothing ({1000.0 * opening:.1f} mm) since grasp step {g}")
 
     def describe(self) -> dict[str, Any]:
         """Configuration for the manifest."""

@@ -6,7 +6,6 @@ Only click is imported here; numpy and h5py load when the command runs.
 
 from __future__ import annotations
 
-
 import click
 
 from lexibench import atomic
