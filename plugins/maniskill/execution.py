@@ -13,12 +13,23 @@ and every link of other articulations, at their current poses) are given to the 
 as exact FCL geometry; objects the gripper touches are left out, since a held object
 would otherwise collide with the fingers and make every plan fail. When True the
 planner checks only the robot's self-collisions (PerAct's convention).
+
+Reproducibility: mplib draws IK restarts from C's ``rand()`` (pinocchio's random
+configurations) and RRTConnect's samples from OMPL's generator, which seeds itself from the
+clock. Before each keyframe both are seeded from a hash of the planning query (joint
+positions and target pose, :func:`seed_planning`), so one query always gets one plan,
+whatever ran before it in the worker. RRTConnect's time limit stays wall-clock (mplib and
+OMPL offer no iteration bound): a plan that needs nearly the whole limit can still differ
+on a loaded machine.
 """
 
 from __future__ import annotations
 
+import ctypes
+import hashlib
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -214,6 +225,7 @@ class KeyframeExecutor:
         qpos = self._qpos()
         dt = self.env.control_timestep
         goal_base = self.planner.transform_goal_to_wrt_base(target)
+        seed_planning(query_seed(qpos, target))
         # IK first: it rejects unreachable (or, with collisions on, colliding) targets in
         # tens of milliseconds, whereas mplib's screw planner "succeeds" on them with a
         # path of tens of thousands of waypoints that never reaches the pose.
@@ -317,6 +329,41 @@ class KeyframeExecutor:
         info.update(position_error_m=dp, rotation_error_deg=dr, waypoints=int(len(path)),
                     settle_steps=settle, exec_time_s=time.perf_counter() - t1)
         return ExecutionResult(status, steps, self.recorder.trajectory() if self.record_state else None, info)
+
+
+def query_seed(qpos: np.ndarray, target: np.ndarray) -> int:
+    """A positive 31-bit seed that is a function of the planning query alone."""
+    data = np.ascontiguousarray(qpos, dtype=np.float64).tobytes() + np.ascontiguousarray(target, dtype=np.float64).tobytes()
+    return int.from_bytes(hashlib.blake2b(data, digest_size=4).digest(), "little") % (2**31 - 1) + 1
+
+
+_SEEDERS: list[tuple[Any, Any]] | None = None
+
+
+def _seeders() -> list[tuple[Any, Any]]:
+    """(function, argument type): the C library's ``srand`` and the ``ompl::RNG::setSeed`` of
+    the libompl that mplib loaded."""
+    global _SEEDERS
+    if _SEEDERS is None:
+        seeders: list[tuple[Any, Any]] = [(ctypes.CDLL(None).srand, ctypes.c_uint)]
+        try:
+            import mplib
+
+            for lib in sorted((Path(mplib.__file__).parent.parent / "mplib.libs").glob("libompl*.so*")):
+                # re-seeds the generator that seeds every new sampler (mplib builds the
+                # planner's samplers per query)
+                seeders.append((getattr(ctypes.CDLL(str(lib)), "_ZN4ompl3RNG7setSeedEm"), ctypes.c_ulong))
+                break
+        except (ImportError, OSError, AttributeError):
+            pass  # another mplib build: the IK restarts are still seeded
+        _SEEDERS = seeders
+    return _SEEDERS
+
+
+def seed_planning(seed: int) -> None:
+    """Seed mplib's C++ random draws (IK restarts, RRTConnect samples) with ``seed`` (> 0)."""
+    for fn, ctype in _seeders():
+        fn(ctype(seed))
 
 
 def _planned(plan_fn: Any, *args: Any, **kwargs: Any) -> dict:

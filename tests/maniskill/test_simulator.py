@@ -121,6 +121,37 @@ def test_rrt_failure_is_retried_with_a_longer_time_limit(sim, monkeypatch):
     assert result.info["planner"] == "rrt_connect" and result.status is ExecutionStatus.REACHED
 
 
+def test_one_planning_query_gets_one_rrt_plan(sim, monkeypatch):
+    """mplib's IK restarts (C rand) and RRTConnect's samples (OMPL's clock-seeded generator)
+    are seeded from the query before every keyframe: planning the same query twice around
+    an obstacle, with other random draws in between, gives the same joint path."""
+    import mplib.pymp.collision_detection.fcl as fcl
+
+    from lexibench_plugins.maniskill.execution import query_seed, seed_planning
+
+    sim.reset(SPEC, env_seed=1, instruction="")
+    executor = sim._current.executor
+    _, q0 = _tcp(sim)
+    wall = fcl.CollisionObject(fcl.Box(np.array([0.3, 0.02, 0.24])), np.array([0.1, -0.12, 0.12]),
+                               np.array([1.0, 0.0, 0.0, 0.0]))
+    executor.planner.set_normal_object("test-wall", wall)
+    monkeypatch.setattr(executor.planner, "plan_screw", lambda *a, **k: {"status": "screw plan failed"})
+    action = KeyframeAction(np.array([-0.1, -0.3, 0.05]), q0, gripper_open=True, ignore_collisions=False)
+    try:
+        paths = []
+        for other in (11, 12):
+            seed_planning(other)  # whatever drew random numbers before must not matter
+            executor.planner.pinocchio_model.get_random_configuration()
+            plan, planner, _ = executor.plan(action)
+            assert planner == "rrt_connect" and plan is not None
+            paths.append(plan["position"])
+    finally:
+        executor.planner.remove_normal_object("test-wall")
+    assert paths[0].shape == paths[1].shape and np.array_equal(paths[0], paths[1])
+    assert query_seed(np.zeros(9), np.ones(7)) == query_seed(np.zeros(9), np.ones(7)) > 0
+    assert query_seed(np.zeros(9), np.ones(7)) != query_seed(np.zeros(9), np.full(7, 0.5))
+
+
 def test_collision_flag_is_respected(sim):
     """A TCP target at the table top collides with the table unless collisions are ignored."""
     sim.reset(SPEC, env_seed=3, instruction="")
