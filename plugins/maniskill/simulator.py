@@ -39,6 +39,7 @@ class _CachedEnv:
         self.env = env
         self.executor = executor
         self.robot_ids: np.ndarray = np.zeros(0, dtype=np.int32)
+        self.resets = 0  # episodes this env has been reset for
 
 
 class ManiSkillSimulator(Simulator):
@@ -66,6 +67,12 @@ class ManiSkillSimulator(Simulator):
     - ``record_state`` (default True): dense robot state per step in ``StepResult.trajectory``.
     - ``point_cloud`` (default True): compute the fused point cloud at each observation.
     - ``rrt_planning_time`` (default 1.0 s): RRTConnect's time limit when the screw motion fails.
+    - ``fresh_scene`` (default True): rebuild the task's scene at every reset but an env's
+      first (ManiSkill's ``reconfigure``). A plain reset sets poses and velocities, but
+      PhysX keeps its contact and solver state, so an episode would depend on the episodes
+      its worker ran before it in that env: with it, one (task, env seed, policy) gives one
+      episode whatever the worker count or order (about 0.3 s per episode, see
+      ``benchmarks/bench_fresh_scene.py``). The GPU batched path never rebuilds.
     - ``video_size`` (default [384, 288], width and height): the video camera's resolution.
     - ``video_every`` (default 8): a recorded episode gets one frame every this many
       physics (control) steps while a keyframe executes (0.4 s of simulated time at
@@ -84,7 +91,7 @@ class ManiSkillSimulator(Simulator):
                  record_state: bool = True, point_cloud: bool = True,
                  camera_poses: Mapping[str, Mapping[str, Any]] | None = None,
                  rrt_planning_time: float = 1.0, video_size: Sequence[int] = (384, 288), video_every: int = 8,
-                 num_envs: int = 1):
+                 num_envs: int = 1, fresh_scene: bool = True):
         try:
             self.cameras = validate_camera_names(cameras)
         except ValueError as exc:
@@ -103,6 +110,9 @@ class ManiSkillSimulator(Simulator):
         self.compute_point_cloud = bool(point_cloud)
         self.camera_poses = {k: dict(v) for k, v in (camera_poses or {}).items()}
         self.rrt_planning_time = float(rrt_planning_time)
+        if not isinstance(fresh_scene, bool):
+            raise LexibenchError(f"maniskill simulator: fresh_scene must be true or false, not {fresh_scene!r}")
+        self.fresh_scene = fresh_scene
         try:
             self.video_size = tuple(int(v) for v in video_size)
         except (TypeError, ValueError):
@@ -219,7 +229,9 @@ class ManiSkillSimulator(Simulator):
             cached = self._envs[task.sim_task] = self._build(ms_task)
         env = cached.env
         env._obs_mode = "none"  # the reset observation is rendered below, once
-        env.reset(seed=int(env_seed))
+        rebuild = self.fresh_scene and cached.resets > 0  # a just-built env is fresh already
+        env.reset(seed=int(env_seed), options={"reconfigure": True} if rebuild else None)
+        cached.resets += 1
         env._obs_mode = OBS_MODE
         cached.executor.reset()
         if self.compute_point_cloud:

@@ -166,8 +166,8 @@ def test_collision_flag_is_respected(sim):
     assert ignored.sim_steps > 0
 
 
-def test_pick_and_place_success_is_judged_by_evaluate(sim):
-    env_seed = 4
+def _pick_and_place(sim, env_seed):
+    """Reset with ``env_seed`` and grasp the cube and carry it to the goal: the results."""
     sim.reset(SPEC, env_seed=env_seed, instruction="")
     env = sim.env
     cube = env.cube.pose.raw_pose[0].numpy()
@@ -180,7 +180,12 @@ def test_pick_and_place_success_is_judged_by_evaluate(sim):
         KeyframeAction(cube[:3], q, False, True),
         KeyframeAction(env.goal_site.pose.p[0].numpy(), q, False, True),
     ]
-    results = [sim.step(a) for a in steps]
+    return [sim.step(a) for a in steps]
+
+
+def test_pick_and_place_success_is_judged_by_evaluate(sim):
+    results = _pick_and_place(sim, 4)
+    env = sim.env
     assert all(r.status is ExecutionStatus.REACHED for r in results), [r.info for r in results]
     assert bool(env.agent.is_grasping(env.cube)[0])
     assert results[-1].success is True
@@ -312,6 +317,27 @@ def test_reset_is_deterministic_in_env_seed(sim):
     assert not np.array_equal(sim.env.cube.pose.raw_pose.numpy(), a[0])
 
 
+def test_an_episode_does_not_depend_on_the_episodes_before_it(sim):
+    """fresh_scene (the default) rebuilds the scene at each reset: a grasp-and-carry
+    episode repeats bit for bit after other episodes ran in the same env (PhysX keeps
+    contact and solver state across a plain reset)."""
+    assert sim.fresh_scene is True
+
+    def final_state():
+        d = sim.env.get_state_dict()
+        return np.concatenate([v.numpy().ravel() for g in ("actors", "articulations") for v in d[g].values()])
+
+    first = _pick_and_place(sim, 4)
+    state = final_state()
+    for between in ([], [6]):  # right after itself (differs without fresh_scene), after another
+        for seed in between:
+            _pick_and_place(sim, seed)
+        again = _pick_and_place(sim, 4)
+        np.testing.assert_array_equal(state, final_state())
+        for a, b in zip(first, again):
+            np.testing.assert_array_equal(a.trajectory["joint_positions"], b.trajectory["joint_positions"])
+
+
 def test_unknown_and_unavailable_tasks_are_refused(sim):
     from lexibench_plugins.maniskill.tasks import TASKS, MSTask
 
@@ -342,6 +368,8 @@ def test_bad_options_are_one_line_errors():
         ManiSkillSimulator(sim_backend="tpu")
     with pytest.raises(LexibenchError, match="workspace_bounds"):
         ManiSkillSimulator(workspace_bounds=[[0, 0, 0], [0, 1, 1]])
+    with pytest.raises(LexibenchError, match="fresh_scene must be true or false"):
+        ManiSkillSimulator(fresh_scene="yes")
 
 
 def test_plugin_registers_lazily():
