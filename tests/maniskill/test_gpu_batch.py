@@ -387,7 +387,10 @@ def cpu_sim():
     """
     from lexibench_plugins.maniskill.simulator import ManiSkillSimulator, _CachedEnv
 
-    sim = ManiSkillSimulator(sim_backend="cpu", cameras=("front",), image_size=64)
+    # fresh_scene off: both paths must run on this one env, and a serial reset that rebuilt
+    # the scene would leave the batched executor bound to the old one (the batched path,
+    # like GPU sub-scenes, never rebuilds)
+    sim = ManiSkillSimulator(sim_backend="cpu", cameras=("front",), image_size=64, fresh_scene=False)
     sim.reset(PICK, 3, "")
     env = sim.env
     sim._batch_envs[PICK.sim_task] = _CachedEnv(env, batched.BatchedKeyframeExecutor(env, record_state=False))
