@@ -255,7 +255,8 @@ class KeyframeExecutor:
 
     def _plan_reaches(self, result: dict, qpos: np.ndarray, goal_base: np.ndarray) -> bool:
         full = qpos.copy()
-        full[self.planner.move_group_joint_indices] = result["position"][-1]
+        if len(result["position"]):  # an empty screw path: the arm is at the target already
+            full[self.planner.move_group_joint_indices] = result["position"][-1]
         model = self.planner.pinocchio_model
         model.compute_forward_kinematics(full)
         end = model.get_link_pose(self.planner.move_group_link_id)

@@ -69,6 +69,17 @@ def test_keyframe_reaches_target_within_1cm_and_5deg(sim):
     assert result.observation.keyframe_index == 1
 
 
+def test_a_keyframe_at_the_current_pose_is_reached(sim):
+    """A policy that repeats its keyframe asks for (nearly) the pose the arm is at: 0.1 mm
+    away, mplib's screw planner succeeds with an empty path, which holds the arm (it raised
+    an IndexError, a simulator_error that ended the episode)."""
+    sim.reset(SPEC, env_seed=1, instruction="")
+    p0, q0 = _tcp(sim)
+    result = sim.step(KeyframeAction(p0 + [1e-4, 0.0, 0.0], q0, gripper_open=True))
+    assert result.status is ExecutionStatus.REACHED, result.info
+    assert result.info["planner"] == "screw" and result.info["waypoints"] == 1, result.info
+
+
 def test_unreachable_pose_fails_fast_without_moving(sim):
     sim.reset(SPEC, env_seed=2, instruction="")
     p0, q0 = _tcp(sim)
