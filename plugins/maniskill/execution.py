@@ -350,11 +350,10 @@ def _seeders() -> list[tuple[Any, Any]]:
         try:
             import mplib
 
-            for lib in sorted((Path(mplib.__file__).parent.parent / "mplib.libs").glob("libompl*.so*")):
-                # re-seeds the generator that seeds every new sampler (mplib builds the
+            libs = sorted((Path(mplib.__file__).parent.parent / "mplib.libs").glob("libompl*.so*"))
+            if libs:  # re-seeds the generator that seeds every new sampler (mplib builds the
                 # planner's samplers per query)
-                seeders.append((getattr(ctypes.CDLL(str(lib)), "_ZN4ompl3RNG7setSeedEm"), ctypes.c_ulong))
-                break
+                seeders.append((getattr(ctypes.CDLL(str(libs[0])), "_ZN4ompl3RNG7setSeedEm"), ctypes.c_ulong))
         except (ImportError, OSError, AttributeError):
             pass  # another mplib build: the IK restarts are still seeded
         _SEEDERS = seeders

@@ -71,7 +71,7 @@ class ManiSkillSimulator(Simulator):
       first (ManiSkill's ``reconfigure``). A plain reset sets poses and velocities, but
       PhysX keeps its contact and solver state, so an episode would depend on the episodes
       its worker ran before it in that env: with it, one (task, env seed, policy) gives one
-      episode whatever the worker count or order (about 0.3 s per episode, see
+      episode whatever the worker count or order (about 0.4 s per episode, see
       ``benchmarks/bench_fresh_scene.py``). The GPU batched path never rebuilds.
     - ``video_size`` (default [384, 288], width and height): the video camera's resolution.
     - ``video_every`` (default 8): a recorded episode gets one frame every this many

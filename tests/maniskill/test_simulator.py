@@ -334,17 +334,13 @@ def test_an_episode_does_not_depend_on_the_episodes_before_it(sim):
     contact and solver state across a plain reset)."""
     assert sim.fresh_scene is True
 
-    def final_state():
-        d = sim.env.get_state_dict()
-        return np.concatenate([v.numpy().ravel() for g in ("actors", "articulations") for v in d[g].values()])
-
     first = _pick_and_place(sim, 4)
-    state = final_state()
+    state = sim.env.get_state().numpy()  # every actor's and articulation's pose and velocities
     for between in ([], [6]):  # right after itself (differs without fresh_scene), after another
         for seed in between:
             _pick_and_place(sim, seed)
         again = _pick_and_place(sim, 4)
-        np.testing.assert_array_equal(state, final_state())
+        np.testing.assert_array_equal(state, sim.env.get_state().numpy())
         for a, b in zip(first, again):
             np.testing.assert_array_equal(a.trajectory["joint_positions"], b.trajectory["joint_positions"])
 
