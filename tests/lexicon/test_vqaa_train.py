@@ -105,6 +105,35 @@ def test_resume_continues_exactly_where_it_stopped(tmp_path):
         assert torch.allclose(v, b.state_dict()[k], atol=1e-6), k
 
 
+def test_the_encoder_stops_learning_at_its_freeze_fraction_and_stays_frozen_on_resume(tmp_path):
+    """freeze_encoder_fraction: encoder weights fixed from that step on, decoder and codebooks train on."""
+    cfg = dict(steps=20, replace_every=5, replace_stop_fraction=0.5, freeze_encoder_fraction=0.5,
+               save_every=1000, log_every=5)
+    ds = _dataset(n=24)
+    out = tmp_path / "run"
+    train_codebook(tiny_config("no-v3a", **cfg), ds, out, until=10, show_progress=False)
+    at_freeze, _ = load_checkpoint(out)
+    train_codebook(None, ds, out, until=15, resume=True, show_progress=False)
+    train_codebook(None, ds, out, resume=True, show_progress=False)  # resumed past the freeze
+    final, meta = load_checkpoint(out)
+    assert meta["step"] == 20
+    for k, v in at_freeze.encoder.state_dict().items():
+        assert torch.equal(v, final.encoder.state_dict()[k]), k
+    assert not torch.equal(at_freeze.decoder.state_dict()["out.weight"], final.decoder.state_dict()["out.weight"])
+    assert not torch.equal(at_freeze.detail_vq.codebook, final.detail_vq.codebook)
+    # without the option the encoder keeps learning over the same steps
+    free = tmp_path / "free"
+    train_codebook(tiny_config("no-v3a", **{**cfg, "freeze_encoder_fraction": 1.0}), ds, free, show_progress=False)
+    moved, _ = load_checkpoint(free)
+    assert any(not torch.equal(v, moved.encoder.state_dict()[k]) for k, v in at_freeze.encoder.state_dict().items())
+
+
+@pytest.mark.parametrize("value", [1.5, -0.1, "half", True])
+def test_a_fraction_out_of_range_is_one_clear_error(value):
+    with pytest.raises(LexibenchError, match="freeze_encoder_fraction must be a fraction between 0 and 1"):
+        tiny_config("no-v3a", freeze_encoder_fraction=value)
+
+
 @pytest.mark.parametrize("damage", ["missing", "garbage_weights", "garbage_json", "no_weights", "wrong_config"])
 def test_a_corrupt_checkpoint_is_one_clear_error(trained, tmp_path, damage):
     import shutil
