@@ -105,33 +105,52 @@ def test_resume_continues_exactly_where_it_stopped(tmp_path):
         assert torch.allclose(v, b.state_dict()[k], atol=1e-6), k
 
 
-def test_the_encoder_stops_learning_at_its_freeze_fraction_and_stays_frozen_on_resume(tmp_path):
-    """freeze_encoder_fraction: encoder weights fixed from that step on, decoder and codebooks train on."""
-    cfg = dict(steps=20, replace_every=5, replace_stop_fraction=0.5, freeze_encoder_fraction=0.5,
+def _train_in_pieces(out, cfg: dict, stops: list, n: int = 24) -> list:
+    """Train a tiny no-V3A run to each step of ``stops`` (None: the end), resuming in between;
+    (model, meta) at each stop."""
+    ds, pieces = _dataset(n=n), []
+    for i, until in enumerate(stops):
+        train_codebook(None if i else tiny_config("no-v3a", **cfg), ds, out, until=until, resume=i > 0,
+                       show_progress=False)
+        pieces.append(load_checkpoint(out))
+    return pieces
+
+
+def test_the_encoder_and_codebooks_stop_learning_at_the_freeze_and_stay_frozen_on_resume(tmp_path):
+    """freeze_codes_fraction: encoder and codebooks fixed from that step on, the decoder trains on."""
+    cfg = dict(steps=20, replace_every=5, replace_stop_fraction=0.5, freeze_codes_fraction=0.5,
                save_every=1000, log_every=5)
-    ds = _dataset(n=24)
-    out = tmp_path / "run"
-    train_codebook(tiny_config("no-v3a", **cfg), ds, out, until=10, show_progress=False)
-    at_freeze, _ = load_checkpoint(out)
-    train_codebook(None, ds, out, until=15, resume=True, show_progress=False)
-    train_codebook(None, ds, out, resume=True, show_progress=False)  # resumed past the freeze
-    final, meta = load_checkpoint(out)
+    (at_freeze, _), _, (final, meta) = _train_in_pieces(tmp_path / "run", cfg, [10, 15, None])
     assert meta["step"] == 20
     for k, v in at_freeze.encoder.state_dict().items():
         assert torch.equal(v, final.encoder.state_dict()[k]), k
+    assert torch.equal(at_freeze.detail_vq.codebook, final.detail_vq.codebook)
+    assert torch.equal(at_freeze.global_vq.codebook, final.global_vq.codebook)
     assert not torch.equal(at_freeze.decoder.state_dict()["out.weight"], final.decoder.state_dict()["out.weight"])
-    assert not torch.equal(at_freeze.detail_vq.codebook, final.detail_vq.codebook)
-    # without the option the encoder keeps learning over the same steps
-    free = tmp_path / "free"
-    train_codebook(tiny_config("no-v3a", **{**cfg, "freeze_encoder_fraction": 1.0}), ds, free, show_progress=False)
-    moved, _ = load_checkpoint(free)
+    # without the option the encoder and codebooks keep learning over the same steps
+    [(moved, _)] = _train_in_pieces(tmp_path / "free", {**cfg, "freeze_codes_fraction": 1.0}, [None])
     assert any(not torch.equal(v, moved.encoder.state_dict()[k]) for k, v in at_freeze.encoder.state_dict().items())
+    assert not torch.equal(at_freeze.detail_vq.codebook, moved.detail_vq.codebook)
+
+
+def test_the_usage_counters_restart_at_the_freeze_once_and_a_resumed_run_matches_a_straight_one(tmp_path):
+    """A replacement after the freeze counts only frozen features; resuming later does not restart them again."""
+    cfg = dict(steps=20, replace_every=4, replace_stop_fraction=0.8, freeze_codes_fraction=0.5,
+               save_every=1000, log_every=5)
+    (at_11, _), (at_14, _), (b, meta_b) = _train_in_pieces(tmp_path / "split", cfg, [11, 14, None])
+    # replacement after step 8, freeze (and restart) at step 10: one batch counted since
+    assert int(at_11.detail_vq.batches) == 1 and int(at_11.global_vq.batches) == 1
+    assert int(at_14.detail_vq.batches) == 2  # replaced after step 12, then steps 12 and 13
+    [(a, meta_a)] = _train_in_pieces(tmp_path / "straight", cfg, [None])
+    assert meta_a["replaced"] == meta_b["replaced"]
+    for k, v in a.state_dict().items():
+        assert torch.allclose(v, b.state_dict()[k], atol=1e-6), k
 
 
 @pytest.mark.parametrize("value", [1.5, -0.1, "half", True])
 def test_a_fraction_out_of_range_is_one_clear_error(value):
-    with pytest.raises(LexibenchError, match="freeze_encoder_fraction must be a fraction between 0 and 1"):
-        tiny_config("no-v3a", freeze_encoder_fraction=value)
+    with pytest.raises(LexibenchError, match="freeze_codes_fraction must be a fraction between 0 and 1"):
+        tiny_config("no-v3a", freeze_codes_fraction=value)
 
 
 @pytest.mark.parametrize("damage", ["missing", "garbage_weights", "garbage_json", "no_weights", "wrong_config"])
@@ -285,18 +304,20 @@ def test_linear_probe_counts_unconverged_folds_instead_of_warning(recwarn):
     assert not [w for w in recwarn if "converge" in str(w.message)]
 
 
-def test_a_checkpoint_from_before_replace_from_resumes_with_nsvqs_rule(trained, tmp_path):
+def test_a_checkpoint_from_before_an_option_loads_with_the_behaviour_it_was_trained_with(trained, tmp_path):
+    """replace_from, code_norm, freeze_codes_fraction: missing keys mean NSVQ's rule, no norm, no freeze."""
     import shutil
 
-    from lexibench_plugins.lexicon.vqaa.checkpoint import read_meta
-    from lexibench_plugins.lexicon.vqaa.config import VQAAConfig
+    from lexibench_plugins.lexicon.vqaa.checkpoint import OPTIONS_BEFORE, read_meta
 
-    assert VQAAConfig().replace_from == "data"
     src, _ = trained
     old = tmp_path / "old"
     shutil.copytree(src, old)
     meta = json.loads((old / "checkpoint.json").read_text())
-    del meta["config"]["replace_from"]
+    for key in OPTIONS_BEFORE:
+        del meta["config"][key]
     (old / "checkpoint.json").write_text(json.dumps(meta))
-    assert read_meta(old)["config"]["replace_from"] == "used"
-    assert load_checkpoint(old)[0].config.replace_from == "used"
+    assert OPTIONS_BEFORE == {"replace_from": "used", "code_norm": False, "freeze_codes_fraction": 1.0}
+    config = load_checkpoint(old)[0].config
+    for key, value in OPTIONS_BEFORE.items():
+        assert read_meta(old)["config"][key] == value and getattr(config, key) == value, key

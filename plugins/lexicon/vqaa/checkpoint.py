@@ -23,6 +23,9 @@ from lexibench.errors import LexibenchError
 FORMAT = "lexibench-vqaa"
 VERSION = 1
 WEIGHTS, META, OPTIM = "model.safetensors", "checkpoint.json", "optimizer.pt"
+#: config options added after checkpoints were written, with the behaviour those checkpoints had
+#: (NSVQ's re-seeding rule, no feature norm, an encoder and codebooks that train to the end)
+OPTIONS_BEFORE = {"replace_from": "used", "code_norm": False, "freeze_codes_fraction": 1.0}
 
 
 def checkpoint_dir(path: str | Path) -> Path:
@@ -61,8 +64,9 @@ def read_meta(path: str | Path) -> dict[str, Any]:
         raise LexibenchError(f"corrupt VQAA checkpoint {d}: cannot read {META} ({exc})") from None
     if not isinstance(meta, dict) or meta.get("format") != FORMAT or "config" not in meta:
         raise LexibenchError(f"corrupt VQAA checkpoint {d}: {META} is not a {FORMAT} record")
-    if isinstance(meta["config"], dict):  # written before the option existed: NSVQ's rule was the one used
-        meta["config"].setdefault("replace_from", "used")
+    if isinstance(meta["config"], dict):  # options a checkpoint written before them was trained without
+        for key, value in OPTIONS_BEFORE.items():
+            meta["config"].setdefault(key, value)
     return meta
 
 

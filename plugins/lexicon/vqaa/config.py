@@ -41,11 +41,12 @@ class VQAAConfig:
     replace_every: int = 200
     replace_threshold: float = 0.01
     replace_stop_fraction: float = 0.75  # no replacement after this fraction of the steps
-    # the trajectory encoder (with P_g, P_d) stops learning after this fraction of the steps
-    # (1.0: never). Set to replace_stop_fraction, the codes the last replacement leaves in use
-    # keep their segments: re-seeded codewords sit on training features that no longer move,
-    # while the codebooks and decoders train on (not in the paper; docs/vqaa.md)
-    freeze_encoder_fraction: float = 1.0
+    # from this fraction of the steps on (1.0: never) the code assignment settles: the trajectory
+    # encoder (with P_g, P_d) and the codebooks stop learning and the usage counters restart, so
+    # a later replacement counts the final features; a code it finds in use keeps its segments
+    # and a re-seeded codeword (a training feature) keeps its own. Decoders and heads train on.
+    # Set it a replacement period or more before replace_stop_fraction (not in the paper; docs/vqaa.md)
+    freeze_codes_fraction: float = 1.0
     replace_noise: float = 1e-3
     # "data": the last batch's worst-quantized inputs (default: on the 50-task build it keeps 35/36
     # and 125/192 codes in use on held-out segments at two seeds, against 23/36 and 25/192 with
@@ -113,7 +114,7 @@ class VQAAConfig:
             raise LexibenchError("hidden_dim must split into num_heads heads of even width (RoPE)")
         if self.replace_from not in ("used", "data"):
             raise LexibenchError(f"replace_from must be 'used' or 'data', not {self.replace_from!r}")
-        for name in ("replace_stop_fraction", "freeze_encoder_fraction", "freeze_visual_fraction"):
+        for name in ("replace_stop_fraction", "freeze_codes_fraction", "freeze_visual_fraction"):
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or isinstance(value, bool) or not 0.0 <= value <= 1.0:
                 raise LexibenchError(f"{name} must be a fraction between 0 and 1, not {value!r}")

@@ -128,6 +128,11 @@ class NSVQ(nn.Module):
                 n_dead, self.dim, device=self.codebook.device)
         else:
             n_dead = 0
+        self.restart_usage()
+        return n_dead
+
+    @torch.no_grad()
+    def restart_usage(self) -> None:
+        """Zero the usage counters: the next replacement counts only the batches after this."""
         self.usage.zero_()
         self.batches.zero_()
-        return n_dead

@@ -7,9 +7,10 @@ Schedules (fractions of the total steps, from the config):
   and ``lambda_AG`` is 0 (the paper's rule), so the action-grounding branch is skipped;
 - dead codes are replaced every ``replace_every`` steps until ``replace_stop_fraction``, so the
   last part of training settles the final codebooks without reassignment;
-- the trajectory encoder trains until ``freeze_encoder_fraction`` (default: to the end); frozen
-  after the last replacement, it keeps every feature where that replacement saw it, so a
-  re-seeded codeword keeps the segment it was seeded from.
+- the trajectory encoder and the codebooks train until ``freeze_codes_fraction`` (default: to
+  the end); from there the NSVQ usage counters restart and dead-code replacement is the only
+  change to the code assignment, so a replacement after the freeze sees the final features: a
+  code it finds in use keeps its segments, a re-seeded codeword keeps the one it was seeded from.
 
 Batches are drawn from a per-epoch permutation seeded by (seed, epoch), so a resumed run
 continues the exact batch order.
@@ -45,14 +46,19 @@ def visual_trainable_at(cfg: VQAAConfig, step: int) -> bool:
     return step < cfg.freeze_visual_fraction * cfg.steps
 
 
-def encoder_trainable_at(cfg: VQAAConfig, step: int) -> bool:
-    return step < cfg.freeze_encoder_fraction * cfg.steps
+def codes_trainable_at(cfg: VQAAConfig, step: int) -> bool:
+    return step < cfg.freeze_codes_fraction * cfg.steps
 
 
-def set_encoder_trainable(model: VQAA, trainable: bool) -> None:
-    """Freeze or unfreeze the trajectory encoder; the optimizer skips parameters without gradients."""
-    for p in model.encoder.parameters():
-        p.requires_grad = trainable
+def freeze_codes(model: VQAA, restart_usage: bool) -> None:
+    """Stop the trajectory encoder and the codebooks learning (the optimizer skips parameters
+    without gradients); ``restart_usage`` zeroes the NSVQ usage counters, at the freeze itself."""
+    books = [vq for vq in (model.global_vq, model.detail_vq) if vq is not None]
+    for p in [*model.encoder.parameters(), *(vq.codebook for vq in books)]:
+        p.requires_grad = False
+    if restart_usage:
+        for vq in books:
+            vq.restart_usage()
 
 
 def lambda_ag_at(cfg: VQAAConfig, step: int) -> float:
@@ -203,7 +209,7 @@ def train_codebook(config: VQAAConfig | None, dataset, out_dir: str | Path, step
     frozen = not visual_trainable_at(cfg, start_step)
     if model.visual is not None and frozen:
         model.visual.set_trainable(False)
-    encoder_frozen = False  # one_step freezes it at the first step past the fraction (resumed runs too)
+    codes_frozen = False  # one_step freezes them at the first step past the fraction (resumed runs too)
 
     def save(step: int) -> None:
         meta = {"step": step, "normalization": normalization, "dataset": dataset_ref,
@@ -218,13 +224,14 @@ def train_codebook(config: VQAAConfig | None, dataset, out_dir: str | Path, step
     done = start_step
 
     def one_step(step: int) -> None:
-        nonlocal frozen, encoder_frozen, seen
+        nonlocal frozen, codes_frozen, seen
         if model.visual is not None and not frozen and not visual_trainable_at(cfg, step):
             model.visual.set_trainable(False)  # from here on lambda_AG = 0
             frozen = True
-        if not encoder_frozen and not encoder_trainable_at(cfg, step):
-            set_encoder_trainable(model, False)
-            encoder_frozen = True
+        if not codes_frozen and not codes_trainable_at(cfg, step):
+            # the counters restart only at the freeze step itself: a run resumed later keeps them
+            freeze_codes(model, restart_usage=step == 0 or codes_trainable_at(cfg, step - 1))
+            codes_frozen = True
         batch = next(it)
         losses = model(batch, lambda_ag=lambda_ag_at(cfg, step), lambda_future=lambda_future_at(cfg, step),
                        train_visual=not frozen)
