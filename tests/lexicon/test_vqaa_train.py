@@ -309,7 +309,9 @@ def test_a_checkpoint_from_before_an_option_loads_with_the_behaviour_it_was_trai
     import shutil
 
     from lexibench_plugins.lexicon.vqaa.checkpoint import OPTIONS_BEFORE, read_meta
+    from lexibench_plugins.lexicon.vqaa.config import VQAAConfig
 
+    assert VQAAConfig().replace_from == "data"  # a default unlike the old behaviour: the fallback is visible
     src, _ = trained
     old = tmp_path / "old"
     shutil.copytree(src, old)

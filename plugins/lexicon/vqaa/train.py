@@ -230,7 +230,7 @@ def train_codebook(config: VQAAConfig | None, dataset, out_dir: str | Path, step
             frozen = True
         if not codes_frozen and not codes_trainable_at(cfg, step):
             # the counters restart only at the freeze step itself: a run resumed later keeps them
-            freeze_codes(model, restart_usage=step == 0 or codes_trainable_at(cfg, step - 1))
+            freeze_codes(model, restart_usage=codes_trainable_at(cfg, step - 1))
             codes_frozen = True
         batch = next(it)
         losses = model(batch, lambda_ag=lambda_ag_at(cfg, step), lambda_future=lambda_future_at(cfg, step),
