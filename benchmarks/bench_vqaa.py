@@ -6,7 +6,8 @@ Python-level allocations (torch tensors are allocated outside it, hence the RSS 
 Measured: full optimizer steps (forward, backward, AdamW) on synthetic segments with the
 default config (T = 24..48, 128 x 128 images), after warm-up steps.
 
-    python benchmarks/bench_vqaa.py                   # default config: no V3A, V3A (LoRA training), V3A (frozen)
+    python benchmarks/bench_vqaa.py                   # default config: no V3A, V3A (LoRA training), V3A (frozen,
+                                                      # features recomputed / kept as training does after an epoch)
     python benchmarks/bench_vqaa.py --steps 5 --threads 1 --batch-size 32
 """
 
@@ -21,6 +22,7 @@ CASES = {
     "no-v3a": {"variant": "no-v3a", "phase": "lora"},
     "v3a (visual LoRA training: L_AG + L_future)": {"variant": "default", "phase": "lora"},
     "v3a (visual encoder frozen: L_future only)": {"variant": "default", "phase": "frozen"},
+    "v3a (visual encoder frozen, features kept)": {"variant": "default", "phase": "frozen-kept"},
 }
 
 
@@ -36,17 +38,22 @@ def _worker(variant: str, phase: str, steps: int, warmup: int, batch_size: int, 
     from lexibench_plugins.lexicon.vqaa.config import make_variant
     from lexibench_plugins.lexicon.vqaa.model import VQAA
     from lexibench_plugins.lexicon.vqaa.synthetic import SyntheticSegments
-    from lexibench_plugins.lexicon.vqaa.train import batches, build_optimizer
+    from lexibench_plugins.lexicon.vqaa.train import FrozenVisualFeatures, batch_indices, batches, build_optimizer
 
     cfg = make_variant(variant, batch_size=batch_size)
     torch.manual_seed(0)
     model = VQAA(cfg).train()
     opt, _ = build_optimizer(model, cfg)
-    frozen = phase == "frozen"
+    frozen = phase.startswith("frozen")
     if model.visual is not None and frozen:
         model.visual.set_trainable(False)
     ds = SyntheticSegments(n=max(4 * batch_size, 128), images=cfg.use_v3a, image_size=cfg.image_size)
     it = batches(ds, batch_size, seed=0)
+    if phase == "frozen-kept":  # every segment's features already kept: the steady state after one epoch
+        kept = FrozenVisualFeatures(model, ds)
+        for idx, _ in zip(batch_indices(len(ds), batch_size, seed=1), range(len(ds) // batch_size)):
+            kept.batch(idx)
+        it = (kept.batch(idx) for idx in batch_indices(len(ds), batch_size, seed=0))
     lam_ag = 0.0 if frozen else cfg.lambda_ag
 
     def step():

@@ -122,6 +122,11 @@ def train_codebook_cmd(dataset_dir, synthetic, synthetic_segments, config_file, 
     click.echo(f"trained {summary['steps']} steps in {summary['wall_s']} s ({summary['segments_per_s']} segments/s); "
                f"L_VQAA {last.get('L_VQAA', float('nan')):.4f}, L_AA {last.get('L_AA', float('nan')):.4f}; "
                f"codes in use (since last replacement): {usage}")
+    settled = summary.get("settled") or {}
+    if "step" in settled:
+        click.echo(f"settle pass at step {settled['step']}: " + ", ".join(
+            f"{k} {v['reseeded']} re-seeded, {v['unused']} unused"
+            for k, v in settled.items() if isinstance(v, dict)))
     click.echo(f"checkpoint: {out_dir}  (loss curves: {out_dir / 'loss_curves.png'})")
 
 

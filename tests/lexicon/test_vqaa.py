@@ -109,6 +109,38 @@ def test_dead_codes_can_be_reseeded_from_the_worst_quantized_inputs():
         vq.replace_dead_codes(source="nearby")
 
 
+def test_settle_reseeds_every_unused_code_and_again_a_code_the_reseeding_emptied():
+    vq = NSVQ(4, 2, data_init=False)
+    with torch.no_grad():
+        vq.codebook.copy_(torch.tensor([[0.0, 0.0], [10.0, 0.0], [100.0, 100.0], [-100.0, -100.0]]))
+    # a -> code 0, a2 -> code 0 (error 0.5), b -> code 0 (error 3), c -> code 1 (error 1); codes 2, 3 unused
+    feats = torch.tensor([[0.0, 0.0], [0.5, 0.0], [3.0, 0.0], [9.0, 0.0]])
+    one = NSVQ(4, 2, data_init=False)
+    one.load_state_dict(vq.state_dict())
+    # pass 1 seeds codes 2 and 3 on b and c (the worst-quantized), which takes c, code 1's only feature
+    assert one.settle(feats, max_passes=1, noise=0.0) == (2, 1)
+    assert torch.equal(one.codebook[2:], feats[[2, 3]])
+    # pass 2 finds code 1 unused and seeds it on a2, the worst-quantized feature left
+    assert vq.settle(feats, max_passes=5, noise=0.0) == (3, 0)
+    assert torch.equal(vq.codebook[1], feats[1])
+    assert sorted(vq.nearest(feats).tolist()) == [0, 1, 2, 3]
+    assert vq.settle(feats, max_passes=5) == (0, 0)  # nothing to do: nothing moves
+    assert torch.equal(vq.codebook[1], feats[1])
+
+
+def test_the_settle_pass_runs_after_the_last_replacement_once_the_codes_are_frozen():
+    from lexibench_plugins.lexicon.vqaa.train import settle_step
+
+    cfg = dict(steps=100, replace_every=10, settle_passes=3)
+    # frozen from step 50, replacements after steps 9..89: the pass follows the last one
+    assert settle_step(tiny_config(replace_stop_fraction=0.9, freeze_codes_fraction=0.5, **cfg)) == 89
+    # frozen from step 80, after the last replacement (step 49): the pass runs at the freeze
+    assert settle_step(tiny_config(replace_stop_fraction=0.5, freeze_codes_fraction=0.8, **cfg)) == 80
+    assert settle_step(tiny_config(replace_stop_fraction=0.9, freeze_codes_fraction=1.0, **cfg)) is None
+    assert settle_step(tiny_config(replace_stop_fraction=0.9, freeze_codes_fraction=0.5,
+                                   **{**cfg, "settle_passes": 0})) is None
+
+
 def test_replacement_and_loss_weight_schedules():
     cfg = tiny_config("default", steps=100, replace_every=10, replace_stop_fraction=0.5, freeze_visual_fraction=0.6,
                       future_ramp_fraction=0.2, lambda_future=0.4, lambda_ag=0.7)

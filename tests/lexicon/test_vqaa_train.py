@@ -105,6 +105,73 @@ def test_resume_continues_exactly_where_it_stopped(tmp_path):
         assert torch.allclose(v, b.state_dict()[k], atol=1e-6), k
 
 
+class _CountedImages(SyntheticSegments):
+    """Synthetic segments with images that record which items were read with their images."""
+
+    def __init__(self, **kw):
+        super().__init__(**kw)
+        self.image_reads: list[int] = []
+
+    def item(self, i, images=True):
+        out = super().item(i, images)
+        if "start_image" in out:
+            self.image_reads.append(i)
+        return out
+
+
+@pytest.fixture(scope="module")
+def v3a_runs(tmp_path_factory):
+    """A tiny V3A run (32 segments, 4 batches an epoch) frozen at step 12 of 24, with and without
+    the cache of frozen visual features; per run: the model, its history, the image reads and the
+    images the frozen visual encoder saw."""
+    from lexibench_plugins.lexicon.vqaa.model import VQAA
+
+    runs, seen = {}, []
+    real = VQAA.visual_features
+
+    def counted(self, images, trainable):
+        if not trainable:
+            seen.append(images.shape[0])
+        return real(self, images, trainable)
+
+    mp = pytest.MonkeyPatch()
+    mp.setattr(VQAA, "visual_features", counted)
+    try:
+        for cache in (False, True):
+            seen.clear()
+            ds = _CountedImages(n=32, num_tasks=4, min_len=8, max_len=14, image_size=32, images=True, seed=0)
+            cfg = tiny_config("default", image_size=32, steps=24, freeze_visual_fraction=0.5, replace_every=6,
+                              replace_stop_fraction=0.5, future_ramp_fraction=0.2, save_every=1000, log_every=4)
+            out = tmp_path_factory.mktemp("v3a") / f"cache-{cache}"
+            train_codebook(cfg, ds, out, show_progress=False, cache_visual=cache)
+            model, meta = load_checkpoint(out)
+            runs[cache] = {"model": model, "history": meta["history"], "reads": list(ds.image_reads),
+                           "frozen_images": sum(seen)}
+    finally:
+        mp.undo()
+    return runs
+
+
+def test_after_the_visual_freeze_each_segment_is_read_and_encoded_once(v3a_runs):
+    # the first read is train_codebook's check that the items hold images
+    cached, plain = v3a_runs[True]["reads"][1:], v3a_runs[False]["reads"][1:]
+    # 12 steps of 8 before the freeze read their images; after it only a segment's first batch does
+    assert len(cached) == 12 * 8 + 32 and sorted(cached[96:]) == list(range(32))
+    assert v3a_runs[True]["frozen_images"] == 2 * 32  # start and end image of each segment, once
+    assert len(plain) == 24 * 8 and v3a_runs[False]["frozen_images"] == 2 * 12 * 8
+
+
+def test_the_cached_visual_features_train_the_model_the_encoder_would(v3a_runs):
+    cached, plain = v3a_runs[True], v3a_runs[False]
+    for a, b in zip(cached["history"], plain["history"]):
+        assert a["step"] == b["step"]
+        for k in ("L_VQAA", "L_future", "L_AA"):
+            assert a[k] == pytest.approx(b[k], rel=1e-3, abs=1e-5), (a["step"], k)
+    assert cached["history"][-1]["L_future"] > 0  # the future loss ran on the cached features
+    for k, v in plain["model"].state_dict().items():
+        assert torch.allclose(v, cached["model"].state_dict()[k], atol=1e-4, rtol=1e-3), k
+
+
 def _train_in_pieces(out, cfg: dict, stops: list, n: int = 24) -> list:
     """Train a tiny no-V3A run to each step of ``stops`` (None: the end), resuming in between;
     (model, meta) at each stop."""
@@ -151,6 +218,39 @@ def test_the_usage_counters_restart_at_the_freeze_once_and_a_resumed_run_matches
 def test_a_fraction_out_of_range_is_one_clear_error(value):
     with pytest.raises(LexibenchError, match="freeze_codes_fraction must be a fraction between 0 and 1"):
         tiny_config("no-v3a", freeze_codes_fraction=value)
+
+
+@pytest.mark.parametrize("value", [-1, 2.5, True])
+def test_settle_passes_that_are_not_a_count_are_one_clear_error(value):
+    with pytest.raises(LexibenchError, match="settle_passes must be a whole number >= 0"):
+        tiny_config("no-v3a", settle_passes=value)
+
+
+def _codes_in_use(model, ds):
+    from lexibench_plugins.lexicon.vqaa.synthetic import collate_segments
+
+    b = collate_segments([ds[i] for i in range(len(ds))])
+    q = model.quantize(b["x"], b["mask"])
+    return len(q.global_idx.unique()), len(q.detail_idx.unique())
+
+
+def test_the_settle_pass_leaves_every_code_in_use_on_the_training_set(tmp_path):
+    """settle_passes: at the last replacement (step 30 of 40, codes frozen from 20) every codeword
+    no training segment selects is re-seeded; without it codes stay unused (measured: 39-44 of 48)."""
+    ds = SyntheticSegments(n=48, num_tasks=6, min_len=10, max_len=20, images=False, seed=2)
+    cfg = dict(steps=40, replace_every=5, replace_stop_fraction=0.75, freeze_codes_fraction=0.5, save_every=1000,
+               global_codebook_size=12, detail_codebook_size=48, seed=2)
+    used = {}
+    for passes in (0, 5):
+        out = tmp_path / f"settle-{passes}"
+        summary = train_codebook(tiny_config("no-v3a", settle_passes=passes, **cfg), ds, out, show_progress=False)
+        model, meta = load_checkpoint(out)
+        used[passes] = _codes_in_use(model, ds)
+        assert meta["settled"] == summary["settled"]
+    assert used[0][1] < 48 and used[5] == (12, 48)
+    settled = summary["settled"]
+    assert settled["step"] == 30 and settled["detail"]["unused"] == 0 and settled["detail"]["reseeded"] >= 48 - used[0][1]
+    assert summary["replaced"]["detail"] >= settled["detail"]["reseeded"]
 
 
 @pytest.mark.parametrize("damage", ["missing", "garbage_weights", "garbage_json", "no_weights", "wrong_config"])
@@ -305,7 +405,8 @@ def test_linear_probe_counts_unconverged_folds_instead_of_warning(recwarn):
 
 
 def test_a_checkpoint_from_before_an_option_loads_with_the_behaviour_it_was_trained_with(trained, tmp_path):
-    """replace_from, code_norm, freeze_codes_fraction: missing keys mean NSVQ's rule, no norm, no freeze."""
+    """replace_from, code_norm, freeze_codes_fraction, settle_passes: missing keys mean NSVQ's rule,
+    no norm, no freeze, no settle pass."""
     import shutil
 
     from lexibench_plugins.lexicon.vqaa.checkpoint import OPTIONS_BEFORE, read_meta
@@ -319,7 +420,8 @@ def test_a_checkpoint_from_before_an_option_loads_with_the_behaviour_it_was_trai
     for key in OPTIONS_BEFORE:
         del meta["config"][key]
     (old / "checkpoint.json").write_text(json.dumps(meta))
-    assert OPTIONS_BEFORE == {"replace_from": "used", "code_norm": False, "freeze_codes_fraction": 1.0}
+    assert OPTIONS_BEFORE == {"replace_from": "used", "code_norm": False, "freeze_codes_fraction": 1.0,
+                              "settle_passes": 0}
     config = load_checkpoint(old)[0].config
     for key, value in OPTIONS_BEFORE.items():
         assert read_meta(old)["config"][key] == value and getattr(config, key) == value, key

@@ -135,6 +135,11 @@ class AtomActionDataset(Dataset):
         return img
 
     def __getitem__(self, i: int) -> dict[str, Any]:
+        return self.item(i)
+
+    def item(self, i: int, images: bool = True) -> dict[str, Any]:
+        """Item ``i``; ``images=False`` skips the image reads for this item alone (VQAA's training
+        does so for segments whose frozen visual features it already holds)."""
         if not -len(self) <= i < len(self):
             raise IndexError(i)
         i = i % len(self)
@@ -148,7 +153,7 @@ class AtomActionDataset(Dataset):
             "x": torch.from_numpy(x), "label": int(r["label_index"]), "action": r["action"], "task": r["task"],
             "id": r["id"], "descriptions": {s: r[f"desc_{s}"] for s in self.styles},
         }
-        if self.images:
+        if images and self.images:
             item["start_image"] = self._image(g, 0)
             item["end_image"] = self._image(g, 1)
         return item

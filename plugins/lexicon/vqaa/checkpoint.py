@@ -25,7 +25,7 @@ VERSION = 1
 WEIGHTS, META, OPTIM = "model.safetensors", "checkpoint.json", "optimizer.pt"
 #: config options added after checkpoints were written, with the behaviour those checkpoints had
 #: (NSVQ's re-seeding rule, no feature norm, an encoder and codebooks that train to the end)
-OPTIONS_BEFORE = {"replace_from": "used", "code_norm": False, "freeze_codes_fraction": 1.0}
+OPTIONS_BEFORE = {"replace_from": "used", "code_norm": False, "freeze_codes_fraction": 1.0, "settle_passes": 0}
 
 
 def checkpoint_dir(path: str | Path) -> Path:

@@ -47,6 +47,10 @@ class VQAAConfig:
     # and a re-seeded codeword (a training feature) keeps its own. Decoders and heads train on.
     # Set it a replacement period or more before replace_stop_fraction (not in the paper; docs/vqaa.md)
     freeze_codes_fraction: float = 1.0
+    # at the last replacement after the codes freeze (or at the freeze): up to this many passes over the
+    # whole training set re-seed every codeword no segment selects with the worst-quantized
+    # features of the set, so each code ends in use (0: off; not in the paper, docs/vqaa.md)
+    settle_passes: int = 0
     replace_noise: float = 1e-3
     # "data": the last batch's worst-quantized inputs (default: on the 50-task build it keeps 35/36
     # and 125/192 codes in use on held-out segments at two seeds, against 23/36 and 25/192 with
@@ -118,6 +122,8 @@ class VQAAConfig:
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or isinstance(value, bool) or not 0.0 <= value <= 1.0:
                 raise LexibenchError(f"{name} must be a fraction between 0 and 1, not {value!r}")
+        if not isinstance(self.settle_passes, int) or isinstance(self.settle_passes, bool) or self.settle_passes < 0:
+            raise LexibenchError(f"settle_passes must be a whole number >= 0, not {self.settle_passes!r}")
         if self.visual_dim % self.num_heads:
             raise LexibenchError("visual_dim must be divisible by num_heads")
 

@@ -137,11 +137,15 @@ class VQAA(nn.Module):
         need_future = self.visual is not None and self.future is not None and lambda_future > 0
         need_ag = self.visual is not None and lambda_ag > 0
         if need_future or need_ag:
-            if "start_image" not in batch or "end_image" not in batch:
+            if "start_features" in batch and not train_visual:
+                # the frozen encoder's features, computed earlier (train.FrozenVisualFeatures)
+                f_start, f_end = batch["start_features"], batch["end_features"]
+            elif "start_image" not in batch or "end_image" not in batch:
                 raise ValueError("V3A needs start_image and end_image in the batch")
-            b = x.shape[0]
-            feats = self.visual_features(torch.cat([batch["start_image"], batch["end_image"]]), train_visual)
-            f_start, f_end = feats[:b], feats[b:]
+            else:
+                b = x.shape[0]
+                feats = self.visual_features(torch.cat([batch["start_image"], batch["end_image"]]), train_visual)
+                f_start, f_end = feats[:b], feats[b:]
             if need_ag:
                 f_delta = self.change_encoder(f_start, f_end)
                 ag = self._reconstruction(self.ag_decoder, self.ag_gripper_head, x, mask, None, f_delta, None)

@@ -132,6 +132,33 @@ class NSVQ(nn.Module):
         return n_dead
 
     @torch.no_grad()
+    def settle(self, features: torch.Tensor, max_passes: int, noise: float = 1e-3) -> tuple[int, int]:
+        """Re-seed every codeword that none of ``features`` (N, D: all the data) selects.
+
+        Each pass counts the hard assignment of every feature; the codewords no feature selects
+        take the worst-quantized features (distinct, farthest from their nearest codeword) plus
+        ``noise``, so each lands on a feature it now quantizes. A re-seeded codeword can take
+        every feature of another code, which the next pass finds. Stops when every code is in
+        use or after ``max_passes``; returns (codes re-seeded in all, codes still unused).
+        """
+        flat = features.reshape(-1, self.dim).to(self.codebook.device)
+        reseeded = 0
+        for _ in range(max_passes):
+            idx = self.nearest(flat)
+            dead = torch.bincount(idx, minlength=self.num_codes) == 0
+            n_dead = int(dead.sum())
+            if n_dead == 0:
+                return reseeded, 0
+            err = (flat - self.codebook.data[idx]).norm(dim=1)
+            pick = torch.argsort(err, descending=True)[:n_dead]
+            if len(pick) < n_dead:  # fewer features than dead codes: repeats
+                pick = pick[torch.arange(n_dead, device=pick.device) % len(pick)]
+            self.codebook.data[dead] = flat[pick] + noise * torch.randn(n_dead, self.dim, device=flat.device)
+            reseeded += n_dead
+        unused = int((torch.bincount(self.nearest(flat), minlength=self.num_codes) == 0).sum())
+        return reseeded, unused
+
+    @torch.no_grad()
     def restart_usage(self) -> None:
         """Zero the usage counters: the next replacement counts only the batches after this."""
         self.usage.zero_()

@@ -66,9 +66,13 @@ class SyntheticSegments(Dataset):
         return len(self.items)
 
     def __getitem__(self, i: int) -> dict[str, Any]:
+        return self.item(i)
+
+    def item(self, i: int, images: bool = True) -> dict[str, Any]:
+        """Item ``i``; ``images=False`` skips the boundary images (as the AtomAction dataset does)."""
         item = self.items[i]
         out = {"x": torch.from_numpy(item["x"]), "label": item["label"], "task": item["task"]}
-        if self.images:
+        if images and self.images:
             out["start_image"] = torch.from_numpy(self._render(item["scene"], end=False))
             out["end_image"] = torch.from_numpy(self._render(item["scene"], end=True))
         return out

@@ -10,7 +10,11 @@ Schedules (fractions of the total steps, from the config):
 - the trajectory encoder and the codebooks train until ``freeze_codes_fraction`` (default: to
   the end); from there the NSVQ usage counters restart and dead-code replacement is the only
   change to the code assignment, so a replacement after the freeze sees the final features: a
-  code it finds in use keeps its segments, a re-seeded codeword keeps the one it was seeded from.
+  code it finds in use keeps its segments, a re-seeded codeword keeps the one it was seeded from;
+- with ``settle_passes``, the last replacement (codes frozen by then) is followed by passes over
+  the whole training set that re-seed every codeword no segment selects (:func:`settle_codes`).
+
+Once the visual encoder is frozen its features are kept per segment (:class:`FrozenVisualFeatures`).
 
 Batches are drawn from a per-epoch permutation seeded by (seed, epoch), so a resumed run
 continues the exact batch order.
@@ -61,6 +65,48 @@ def freeze_codes(model: VQAA, restart_usage: bool) -> None:
             vq.restart_usage()
 
 
+def settle_step(cfg: VQAAConfig) -> int | None:
+    """The step after which the settle pass runs (None: none): the last dead-code replacement if
+    the codes are frozen by then, else the first frozen step; no pass when the codes never freeze
+    or ``settle_passes`` is 0."""
+    if not cfg.settle_passes:
+        return None
+    first = next((s for s in range(cfg.steps) if not codes_trainable_at(cfg, s)), None)
+    if first is None:
+        return None
+    return max((s for s in range(first, cfg.steps) if replace_due(cfg, s)), default=first)
+
+
+@torch.no_grad()
+def settle_codes(model: VQAA, dataset, max_passes: int, noise: float, batch_size: int = 256) -> dict[str, Any]:
+    """:meth:`NSVQ.settle` on the features of every training segment (the trajectories alone):
+    per codebook, codes re-seeded and codes still unused, and the passes allowed."""
+    item = getattr(dataset, "item", None)
+    was_training = model.training
+    model.eval()
+    feats: dict[str, list[torch.Tensor]] = {"global": [], "detail": []}
+    try:
+        for start in range(0, len(dataset), batch_size):
+            items = [item(i, images=False) if item else dataset[i]
+                     for i in range(start, min(start + batch_size, len(dataset)))]
+            for it in items:
+                it.pop("start_image", None)
+                it.pop("end_image", None)
+            b = collate_segments(items)
+            enc = model.encoder(b["x"], b["mask"].bool())
+            feats["global"].append(enc.u_global)
+            feats["detail"].append(enc.u_detail)
+    finally:
+        model.train(was_training)
+    out: dict[str, Any] = {"passes": max_passes}
+    for name, vq in (("global", model.global_vq), ("detail", model.detail_vq)):
+        if vq is not None:
+            reseeded, unused = vq.settle(torch.cat(feats[name]), max_passes, noise)
+            out[name] = {"reseeded": reseeded, "unused": unused}
+            vq.restart_usage()
+    return out
+
+
 def lambda_ag_at(cfg: VQAAConfig, step: int) -> float:
     return cfg.lambda_ag if visual_trainable_at(cfg, step) else 0.0
 
@@ -79,9 +125,9 @@ def lr_factor(cfg: VQAAConfig, step: int) -> float:
     return 0.1 + 0.9 * 0.5 * (1 + math.cos(math.pi * min(1.0, t)))
 
 
-def batches(dataset, batch_size: int, seed: int, start_step: int = 0) -> Iterator[dict[str, Any]]:
-    """Endless batches from per-epoch permutations; ``start_step`` skips batches already trained on."""
-    n = len(dataset)
+def batch_indices(n: int, batch_size: int, seed: int, start_step: int = 0) -> Iterator[list[int]]:
+    """Endless batches of item indices from per-epoch permutations; ``start_step`` skips batches
+    already trained on."""
     if n == 0:
         raise LexibenchError("the training dataset holds no segments")
     bs = min(batch_size, n)
@@ -89,10 +135,52 @@ def batches(dataset, batch_size: int, seed: int, start_step: int = 0) -> Iterato
     epoch, skip = divmod(start_step, per_epoch)
     while True:
         g = torch.Generator().manual_seed(seed * 1_000_003 + epoch)
-        perm = torch.randperm(n, generator=g)
+        perm = torch.randperm(n, generator=g).tolist()
         for b in range(skip, per_epoch):
-            yield collate_segments([dataset[int(i)] for i in perm[b * bs:(b + 1) * bs]])
+            yield perm[b * bs:(b + 1) * bs]
         skip, epoch = 0, epoch + 1
+
+
+def batches(dataset, batch_size: int, seed: int, start_step: int = 0) -> Iterator[dict[str, Any]]:
+    """The collated batches of :func:`batch_indices`."""
+    for idx in batch_indices(len(dataset), batch_size, seed, start_step):
+        yield collate_segments([dataset[i] for i in idx])
+
+
+class FrozenVisualFeatures:
+    """The frozen visual encoder's patch features of each segment's start and end images, kept.
+
+    Once frozen, the encoder (base and LoRA in eval mode, no gradients) gives a segment the same
+    features at every epoch, so they are computed once, in the segment's first batch after the
+    freeze, and its later batches skip both the visual encoder and, where the dataset offers
+    ``item(i, images=False)``, the image reads. What a step computes is unchanged (up to float
+    rounding of a convolution over a different batch). Memory: 2 x num_patches x feature_dim
+    floats per segment (EfficientNet-Lite0 at 128 px: 160 KiB, 0.7 GiB for 4,500 segments).
+    """
+
+    def __init__(self, model: VQAA, dataset):
+        self.model, self.dataset = model, dataset
+        self.store: dict[int, tuple[torch.Tensor, torch.Tensor]] = {}
+        self._item = getattr(dataset, "item", None)
+
+    def batch(self, idx: list[int]) -> dict[str, Any]:
+        """The collated batch of items ``idx`` with ``start_features``/``end_features`` instead of images."""
+        items = [self._item(i, images=i not in self.store) if self._item else self.dataset[i] for i in idx]
+        missing = [k for k, i in enumerate(idx) if i not in self.store]
+        if missing:
+            images = [torch.as_tensor(items[k][key], dtype=torch.float32)
+                      for key in ("start_image", "end_image") for k in missing]
+            feats = self.model.visual_features(torch.stack(images), trainable=False)
+            m = len(missing)
+            for j, k in enumerate(missing):
+                self.store[idx[k]] = (feats[j], feats[m + j])
+        for it in items:
+            it.pop("start_image", None)
+            it.pop("end_image", None)
+        batch = collate_segments(items)
+        batch["start_features"] = torch.stack([self.store[i][0] for i in idx])
+        batch["end_features"] = torch.stack([self.store[i][1] for i in idx])
+        return batch
 
 
 def build_optimizer(model: VQAA, cfg: VQAAConfig):
@@ -165,17 +253,20 @@ def _progress(enabled: bool):
 
 def train_codebook(config: VQAAConfig | None, dataset, out_dir: str | Path, steps: int | None = None,
                    resume: bool = False, show_progress: bool = True, dataset_ref: Any = None,
-                   normalization: Any = None, until: int | None = None) -> dict[str, Any]:
+                   normalization: Any = None, until: int | None = None,
+                   cache_visual: bool = True) -> dict[str, Any]:
     """Train (or resume) a VQAA model on ``dataset``; writes the checkpoint, curves and a summary to ``out_dir``.
 
     ``steps`` is the planned total (schedules are fractions of it); ``until`` stops this run at
     that step with a checkpoint, to be continued with ``resume=True``. Ctrl-C also leaves a
-    checkpoint at the last finished step. Returns the summary (steps, wall time, segments per
-    second, last losses, codebook usage).
+    checkpoint at the last finished step. ``cache_visual`` keeps the frozen visual encoder's
+    features per segment (:class:`FrozenVisualFeatures`) instead of recomputing them every epoch.
+    Returns the summary (steps, wall time, segments per second, last losses, codebook usage).
     """
     out = Path(out_dir)
     start_step, history, state = 0, [], None
     replaced = {"global": 0, "detail": 0}  # codes replaced over the whole run, kept across --resume
+    settled: dict[str, Any] = {}  # what the settle pass at the last replacement did (settle_passes)
     if resume and (out / "checkpoint.json").exists():
         meta = read_meta(out)
         saved = VQAAConfig.from_dict(meta["config"])
@@ -190,6 +281,7 @@ def train_codebook(config: VQAAConfig | None, dataset, out_dir: str | Path, step
         state = load_training_state(out)
         start_step, history = int(meta["step"]), list(meta.get("history", []))
         replaced.update(meta.get("replaced", {}))
+        settled.update(meta.get("settled", {}))
     else:
         if (out / "checkpoint.json").exists():
             raise LexibenchError(f"{out} already holds a checkpoint; add --resume to continue it, or choose another --out")
@@ -213,13 +305,16 @@ def train_codebook(config: VQAAConfig | None, dataset, out_dir: str | Path, step
 
     def save(step: int) -> None:
         meta = {"step": step, "normalization": normalization, "dataset": dataset_ref,
-                "history": history, "usage": codebook_usage(model), "replaced": dict(replaced)}
+                "history": history, "usage": codebook_usage(model), "replaced": dict(replaced),
+                "settled": dict(settled)}
         save_checkpoint(out, model, meta, {"optimizer": opt.state_dict(), "scheduler": sched.state_dict(),
                                            "torch_rng": torch.get_rng_state()})
 
     window: dict[str, list[float]] = {}
     t0, seen = time.perf_counter(), 0
-    it = batches(dataset, cfg.batch_size, cfg.seed, start_step)
+    order = batch_indices(len(dataset), cfg.batch_size, cfg.seed, start_step)
+    settle_at = settle_step(cfg)
+    cache = FrozenVisualFeatures(model, dataset) if cache_visual and model.visual is not None else None
     end = cfg.steps if until is None else max(start_step, min(until, cfg.steps))
     done = start_step
 
@@ -232,7 +327,8 @@ def train_codebook(config: VQAAConfig | None, dataset, out_dir: str | Path, step
             # the counters restart only at the freeze step itself: a run resumed later keeps them
             freeze_codes(model, restart_usage=codes_trainable_at(cfg, step - 1))
             codes_frozen = True
-        batch = next(it)
+        idx = next(order)
+        batch = cache.batch(idx) if cache is not None and frozen else collate_segments([dataset[i] for i in idx])
         losses = model(batch, lambda_ag=lambda_ag_at(cfg, step), lambda_future=lambda_future_at(cfg, step),
                        train_visual=not frozen)
         loss = losses["L_VQAA"]
@@ -252,6 +348,10 @@ def train_codebook(config: VQAAConfig | None, dataset, out_dir: str | Path, step
             for name, vq in (("global", model.global_vq), ("detail", model.detail_vq)):
                 if vq is not None:
                     replaced[name] += vq.replace_dead_codes(cfg.replace_threshold, cfg.replace_noise, cfg.replace_from)
+        if step == settle_at:  # after the last replacement (or at the freeze): every code in use
+            settled.update(settle_codes(model, dataset, cfg.settle_passes, cfg.replace_noise), step=step + 1)
+            for name in ("global", "detail"):
+                replaced[name] += settled.get(name, {}).get("reseeded", 0)
 
     with _progress(show_progress) as progress:
         task = progress.add_task("train", total=cfg.steps, completed=start_step, info="")
@@ -278,7 +378,7 @@ def train_codebook(config: VQAAConfig | None, dataset, out_dir: str | Path, step
     plot_history(history, out / "loss_curves.png")
     summary = {"checkpoint": str(out), "steps": done, "planned_steps": cfg.steps, "resumed_from": start_step,
                "wall_s": round(wall, 1), "segments_per_s": round(seen / wall, 2) if wall > 0 and seen else None,
-               "variant": cfg.variant, "last": history[-1] if history else {}, "replaced": replaced,
+               "variant": cfg.variant, "last": history[-1] if history else {}, "replaced": replaced, "settled": settled,
                "usage": codebook_usage(model)}
     (out / "train_summary.json").write_text(json.dumps(summary, indent=2, default=str))
     return summary
