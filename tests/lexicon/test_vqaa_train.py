@@ -184,9 +184,10 @@ def _train_in_pieces(out, cfg: dict, stops: list, n: int = 24) -> list:
 
 
 def test_the_encoder_and_codebooks_stop_learning_at_the_freeze_and_stay_frozen_on_resume(tmp_path):
-    """freeze_codes_fraction: encoder and codebooks fixed from that step on, the decoder trains on."""
+    """freeze_codes_fraction: encoder and codebooks fixed from that step on, the decoder trains on
+    (without the settle pass, which would re-seed codewords at the freeze: tested on its own)."""
     cfg = dict(steps=20, replace_every=5, replace_stop_fraction=0.5, freeze_codes_fraction=0.5,
-               save_every=1000, log_every=5)
+               settle_passes=0, save_every=1000, log_every=5)
     (at_freeze, _), _, (final, meta) = _train_in_pieces(tmp_path / "run", cfg, [10, 15, None])
     assert meta["step"] == 20
     for k, v in at_freeze.encoder.state_dict().items():

@@ -34,23 +34,25 @@ class VQAAConfig:
     nsvq_eps: float = 1e-12  # epsilon in the NSVQ noise scale
     # LayerNorm (no affine) on u_g and U_d before quantization: fixes the feature scale so the
     # encoder cannot outrun the codebook by inflating its outputs (not in the paper; see docs)
-    code_norm: bool = False
+    code_norm: bool = True
     codebook_lr_mult: float = 1.0  # learning-rate multiplier of the codebooks
     # dead-code replacement (NSVQ reference: every ~1000 batches, threshold 0.01 uses per batch,
     # stopping well before the end); the period is CPU-sized
-    replace_every: int = 200
+    replace_every: int = 100
     replace_threshold: float = 0.01
-    replace_stop_fraction: float = 0.75  # no replacement after this fraction of the steps
+    replace_stop_fraction: float = 0.9  # no replacement after this fraction of the steps
     # from this fraction of the steps on (1.0: never) the code assignment settles: the trajectory
     # encoder (with P_g, P_d) and the codebooks stop learning and the usage counters restart, so
     # a later replacement counts the final features; a code it finds in use keeps its segments
     # and a re-seeded codeword (a training feature) keeps its own. Decoders and heads train on.
-    # Set it a replacement period or more before replace_stop_fraction (not in the paper; docs/vqaa.md)
-    freeze_codes_fraction: float = 1.0
+    # Set it a replacement period or more before replace_stop_fraction (not in the paper; docs/vqaa.md).
+    # Defaults (code_norm, replacement every 100 to 0.9, freeze at 0.8, settle_passes): every code of
+    # both codebooks in use at two seeds of the default model on the 51-task build (docs/vqaa.md)
+    freeze_codes_fraction: float = 0.8
     # at the last replacement after the codes freeze (or at the freeze): up to this many passes over the
     # whole training set re-seed every codeword no segment selects with the worst-quantized
     # features of the set, so each code ends in use (0: off; not in the paper, docs/vqaa.md)
-    settle_passes: int = 0
+    settle_passes: int = 10
     replace_noise: float = 1e-3
     # "data": the last batch's worst-quantized inputs (default: on the 50-task build it keeps 35/36
     # and 125/192 codes in use on held-out segments at two seeds, against 23/36 and 25/192 with
@@ -95,7 +97,7 @@ class VQAAConfig:
     future_ramp_fraction: float = 0.3  # lambda_future ramps linearly 0 -> lambda_future over this
 
     # --- optimization ---
-    steps: int = 2000
+    steps: int = 1500
     batch_size: int = 32
     lr: float = 3e-4
     weight_decay: float = 0.01
