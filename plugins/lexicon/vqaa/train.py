@@ -7,12 +7,12 @@ Schedules (fractions of the total steps, from the config):
   and ``lambda_AG`` is 0 (the paper's rule), so the action-grounding branch is skipped;
 - dead codes are replaced every ``replace_every`` steps until ``replace_stop_fraction``, so the
   last part of training settles the final codebooks without reassignment;
-- the trajectory encoder and the codebooks train until ``freeze_codes_fraction`` (default: to
-  the end); from there the NSVQ usage counters restart and dead-code replacement is the only
+- the trajectory encoder and the codebooks train until ``freeze_codes_fraction`` (default 0.8;
+  1.0: to the end); from there the NSVQ usage counters restart and dead-code replacement is the only
   change to the code assignment, so a replacement after the freeze sees the final features: a
   code it finds in use keeps its segments, a re-seeded codeword keeps the one it was seeded from;
-- with ``settle_passes``, the last replacement (codes frozen by then) is followed by passes over
-  the whole training set that re-seed every codeword no segment selects (:func:`settle_codes`).
+- with ``settle_passes`` (default 10), the last replacement after the freeze (or the freeze
+  itself, if no replacement follows it) is followed by passes over the whole training set that re-seed every codeword no segment selects (:func:`settle_codes`).
 
 Once the visual encoder is frozen its features are kept per segment (:class:`FrozenVisualFeatures`).
 
