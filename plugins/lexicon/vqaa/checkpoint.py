@@ -24,7 +24,8 @@ FORMAT = "lexibench-vqaa"
 VERSION = 1
 WEIGHTS, META, OPTIM = "model.safetensors", "checkpoint.json", "optimizer.pt"
 #: config options added after checkpoints were written, with the behaviour those checkpoints had
-#: (NSVQ's re-seeding rule, no feature norm, an encoder and codebooks that train to the end)
+#: (NSVQ's re-seeding rule, no feature norm, an encoder and codebooks that train to the end,
+#: no settle pass)
 OPTIONS_BEFORE = {"replace_from": "used", "code_norm": False, "freeze_codes_fraction": 1.0, "settle_passes": 0}
 
 

@@ -12,7 +12,8 @@ Schedules (fractions of the total steps, from the config):
   change to the code assignment, so a replacement after the freeze sees the final features: a
   code it finds in use keeps its segments, a re-seeded codeword keeps the one it was seeded from;
 - with ``settle_passes`` (default 10), the last replacement after the freeze (or the freeze
-  itself, if no replacement follows it) is followed by passes over the whole training set that re-seed every codeword no segment selects (:func:`settle_codes`).
+  itself, if no replacement follows it) is followed by passes over the whole training set that
+  re-seed every codeword no segment selects (:func:`settle_codes`).
 
 Once the visual encoder is frozen its features are kept per segment (:class:`FrozenVisualFeatures`).
 
@@ -77,22 +78,28 @@ def settle_step(cfg: VQAAConfig) -> int | None:
     return max((s for s in range(first, cfg.steps) if replace_due(cfg, s)), default=first)
 
 
+def _item(dataset, i: int, images: bool) -> dict[str, Any]:
+    """Item ``i``, with its boundary images only if ``images``: unread where the dataset offers
+    ``item(i, images=...)`` (the AtomAction and synthetic ones), else dropped after the read."""
+    fetch = getattr(dataset, "item", None)
+    it = fetch(i, images=images) if fetch is not None else dataset[i]
+    if not images:
+        it.pop("start_image", None)
+        it.pop("end_image", None)
+    return it
+
+
 @torch.no_grad()
 def settle_codes(model: VQAA, dataset, max_passes: int, noise: float, batch_size: int = 256) -> dict[str, Any]:
     """:meth:`NSVQ.settle` on the features of every training segment (the trajectories alone):
     per codebook, codes re-seeded and codes still unused, and the passes allowed."""
-    item = getattr(dataset, "item", None)
     was_training = model.training
     model.eval()
     feats: dict[str, list[torch.Tensor]] = {"global": [], "detail": []}
     try:
         for start in range(0, len(dataset), batch_size):
-            items = [item(i, images=False) if item else dataset[i]
-                     for i in range(start, min(start + batch_size, len(dataset)))]
-            for it in items:
-                it.pop("start_image", None)
-                it.pop("end_image", None)
-            b = collate_segments(items)
+            b = collate_segments([_item(dataset, i, images=False)
+                                  for i in range(start, min(start + batch_size, len(dataset)))])
             enc = model.encoder(b["x"], b["mask"].bool())
             feats["global"].append(enc.u_global)
             feats["detail"].append(enc.u_detail)
@@ -161,22 +168,18 @@ class FrozenVisualFeatures:
     def __init__(self, model: VQAA, dataset):
         self.model, self.dataset = model, dataset
         self.store: dict[int, tuple[torch.Tensor, torch.Tensor]] = {}
-        self._item = getattr(dataset, "item", None)
 
     def batch(self, idx: list[int]) -> dict[str, Any]:
         """The collated batch of items ``idx`` with ``start_features``/``end_features`` instead of images."""
-        items = [self._item(i, images=i not in self.store) if self._item else self.dataset[i] for i in idx]
         missing = [k for k, i in enumerate(idx) if i not in self.store]
+        items = [_item(self.dataset, i, images=i not in self.store) for i in idx]
         if missing:
-            images = [torch.as_tensor(items[k][key], dtype=torch.float32)
+            images = [torch.as_tensor(items[k].pop(key), dtype=torch.float32)
                       for key in ("start_image", "end_image") for k in missing]
             feats = self.model.visual_features(torch.stack(images), trainable=False)
             m = len(missing)
             for j, k in enumerate(missing):
                 self.store[idx[k]] = (feats[j], feats[m + j])
-        for it in items:
-            it.pop("start_image", None)
-            it.pop("end_image", None)
         batch = collate_segments(items)
         batch["start_features"] = torch.stack([self.store[i][0] for i in idx])
         batch["end_features"] = torch.stack([self.store[i][1] for i in idx])
