@@ -6,12 +6,13 @@ rgb, occupancy, voxel coordinates) over the workspace box, a 3D conv stem and 4^
 embedding give 512 voxel tokens, Perceiver latents cross-attend to the voxel tokens, the
 instruction's MiniLM token embeddings and a proprio token, a latent self-attention stack
 follows, the voxel tokens read the latents back and are upsampled to a Q-value per voxel.
-Translation = the best voxel (cross-entropy over the whole grid, PerAct's one-hot
-target) plus a sub-voxel offset (CPU-scale addition, see :mod:`.peract_net`); rotation
+Translation = the best voxel (cross-entropy over the whole grid: PerAct's one-hot target
+with ``trans_sigma=0``, by default a Gaussian of one voxel, see below) plus a sub-voxel offset (CPU-scale addition, see :mod:`.peract_net`); rotation
 (72 bins x 3 Euler axes, independent as in PerAct), gripper open and ignore-collisions
 come from the max-pooled latents and decoded voxel features.
 
-Deviations (and what restores them): grid 32^3 over a 0.70 x 0.90 x 0.605 m box instead of
+Deviations (and what restores them): the Gaussian translation target (``trans_sigma``,
+1 voxel; ``trans_sigma=0`` is PerAct's one-hot); grid 32^3 over a 0.70 x 0.90 x 0.605 m box instead of
 100^3 over a 1 m cube (``--option grid=100`` with a cubic ``voxel_bounds``, at ~30x the
 compute); 128 latents x 128 (PerAct: 2048 x 512) and 4 latent layers (6); MiniLM tokens
 instead of CLIP's; PerAct's own voxel-space augmentation is replaced by the shared SE(3)
@@ -30,7 +31,7 @@ from .base import KeyframeBackbone
 from .bridgevla import text_tokens
 from .peract_net import PerActConfig, PerActNet, voxel_centres, voxelize
 
-__all__ = ["PerActConfig", "PerActBackbone", "MODEL_CLASS", "target_voxels"]
+__all__ = ["PerActConfig", "PerActBackbone", "MODEL_CLASS", "target_voxels", "gaussian_voxel_targets"]
 
 
 def target_voxels(pos: torch.Tensor, bounds, grid: int) -> tuple[torch.Tensor, torch.Tensor]:
@@ -43,6 +44,20 @@ def target_voxels(pos: torch.Tensor, bounds, grid: int) -> tuple[torch.Tensor, t
     offset = torch.clamp(cont - idx.float() - 0.5, -0.5, 0.5)
     flat = (idx[:, 0] * grid + idx[:, 1]) * grid + idx[:, 2]
     return flat, offset
+
+
+def gaussian_voxel_targets(pos: torch.Tensor, bounds, grid: int, sigma: float) -> torch.Tensor:
+    """(B, G^3) soft translation targets of world points (B, 3): a Gaussian of std ``sigma``
+    voxels (per axis, in voxel units) around each point's continuous voxel coordinate,
+    normalised to sum to one over the grid (flattened in the (x, y, z) order of
+    :func:`target_voxels`). Points outside the box are clamped onto it first."""
+    lo = torch.tensor(bounds[0], dtype=torch.float32)
+    hi = torch.tensor(bounds[1], dtype=torch.float32)
+    cont = torch.clamp((pos.float() - lo) / (hi - lo), 0.0, 1.0) * grid          # (B, 3) voxel units
+    centres = torch.arange(grid, dtype=torch.float32) + 0.5                     # (G,)
+    axis = torch.exp(-0.5 * ((centres[None, None] - cont[:, :, None]) / sigma) ** 2)  # (B, 3, G)
+    axis = axis / axis.sum(-1, keepdim=True)                                     # separable: the product sums to one
+    return (axis[:, 0, :, None, None] * axis[:, 1, None, :, None] * axis[:, 2, None, None, :]).flatten(1)
 
 
 class PerActBackbone(KeyframeBackbone):
@@ -74,10 +89,15 @@ class PerActBackbone(KeyframeBackbone):
                 "coll_logits": out["coll"]}
 
     def compute_loss(self, batch: Mapping[str, Any], out: Mapping[str, torch.Tensor]):
-        """CE over the grid + offset L1 at the target voxel + rotation/gripper/collision CE."""
+        """CE over the grid (one-hot, or soft on a Gaussian with ``trans_sigma`` > 0) + offset
+        L1 at the target voxel + rotation/gripper/collision CE."""
         cfg = self.config
         flat, offset = target_voxels(batch["target_pos"], cfg.voxel_bounds, cfg.grid)
-        trans = F.cross_entropy(out["q"], flat)
+        if cfg.trans_sigma > 0:
+            soft = gaussian_voxel_targets(batch["target_pos"], cfg.voxel_bounds, cfg.grid, cfg.trans_sigma)
+            trans = -(soft * F.log_softmax(out["q"], dim=-1)).sum(-1).mean()
+        else:
+            trans = F.cross_entropy(out["q"], flat)
         b = flat.shape[0]
         off = out["offset"][torch.arange(b), :, flat]  # (B, 3)
         off_loss = (off - offset).abs().sum(-1).mean() if cfg.offset_head else torch.zeros(())

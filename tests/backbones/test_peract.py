@@ -85,6 +85,43 @@ def test_voxel_targets_round_trip_to_the_point():
     assert int(flat_out) % g == g - 1
 
 
+def test_gaussian_voxel_targets_peak_at_the_point_and_sum_to_one():
+    from lexibench_plugins.backbones.peract import gaussian_voxel_targets, target_voxels
+
+    box = ((-0.35, -0.45, -0.005), (0.35, 0.45, 0.6))
+    g = 16
+    # (points off the voxel faces: on a face the two voxels tie)
+    pos = torch.tensor([[0.01, 0.02, 0.1], [0.3, -0.44, 0.59], [0.01, 0.02, 2.0]])
+    soft = gaussian_voxel_targets(pos, box, g, sigma=1.0)
+    assert soft.shape == (3, g ** 3)
+    assert torch.allclose(soft.sum(-1), torch.ones(3), atol=1e-5)
+    flat, _ = target_voxels(pos, box, g)
+    assert torch.equal(soft.argmax(-1), flat)  # the mode is the one-hot target's voxel
+    # the mass falls off with the distance: the voxel two steps away along x holds less
+    # than the neighbour one step away, and both less than the target voxel
+    grid = soft[0].view(g, g, g)
+    i, j, k = int(flat[0]) // (g * g), int(flat[0]) // g % g, int(flat[0]) % g
+    assert grid[i, j, k] > grid[i + 1, j, k] > grid[i + 2, j, k] > 0
+    # a narrow Gaussian is (almost) the one-hot target
+    assert float(gaussian_voxel_targets(pos[:1], box, g, sigma=0.05)[0, flat[0]]) > 0.999
+
+
+def test_trans_sigma_zero_is_perActs_one_hot_loss_and_negative_is_refused(synthetic, lang_table):
+    import torch.nn.functional as F
+
+    from lexibench_plugins.backbones.peract import target_voxels
+
+    cfg = _tiny(trans_sigma=0.0)
+    m = _model(cfg)
+    b = _batch(synthetic, lang_table, cfg)
+    out = m(b)
+    _, parts = m.compute_loss(b, out)
+    flat, _ = target_voxels(b["target_pos"], cfg.voxel_bounds, cfg.grid)
+    assert parts["trans"] == pytest.approx(float(F.cross_entropy(out["q"], flat)), rel=1e-6)
+    with pytest.raises(ValueError, match="trans_sigma"):
+        _tiny(trans_sigma=-1.0)
+
+
 def test_tiny_forward_backward_and_predict(synthetic, lang_table):
     cfg = _tiny()
     m = _model(cfg)
@@ -102,11 +139,13 @@ def test_tiny_forward_backward_and_predict(synthetic, lang_table):
     assert torch.all(pred["position"] >= lo - 1e-6) and torch.all(pred["position"] <= hi + 1e-6)
 
 
-def test_training_finds_the_blob(synthetic, lang_table):
-    """A few dozen steps on one fixed batch: the best voxel moves to the target's voxel."""
+@pytest.mark.parametrize("sigma", [0.0, 1.0])
+def test_training_finds_the_blob(synthetic, lang_table, sigma):
+    """A few dozen steps on one fixed batch: the best voxel moves to the target's voxel
+    (one-hot target), or next to it (the Gaussian target of one voxel, still broad then)."""
     from lexibench_plugins.backbones.peract import target_voxels
 
-    cfg = _tiny()
+    cfg = _tiny(trans_sigma=sigma)
     m = _model(cfg)
     opt = torch.optim.AdamW(m.parameters(), lr=3e-3)
     b = _batch(synthetic, lang_table, cfg, idx=range(4))
@@ -119,7 +158,12 @@ def test_training_finds_the_blob(synthetic, lang_table):
     with torch.no_grad():
         best = m(b)["q"].argmax(-1)
     flat, _ = target_voxels(b["target_pos"], cfg.voxel_bounds, cfg.grid)
-    assert int((best == flat).sum()) >= 3
+    if sigma == 0:
+        assert int((best == flat).sum()) >= 3
+    else:
+        g = cfg.grid
+        ijk = lambda f: torch.stack([f // (g * g), f // g % g, f % g], -1)  # noqa: E731
+        assert int((ijk(best) - ijk(flat)).abs().max()) <= 1
 
 
 def test_injector_off_is_the_base_policy(synthetic, lang_table):
