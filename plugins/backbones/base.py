@@ -18,7 +18,7 @@ The optional code injector (``injector.CodeInjector``) is built by the base clas
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, fields
 from typing import Any, ClassVar, Mapping
 
 import torch

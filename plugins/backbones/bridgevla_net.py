@@ -26,11 +26,10 @@ hook (injector absent or off) the network computes exactly the base policy.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Callable, Optional
+from typing import Callable, Optional
 
 import torch
 import torch.nn as nn
-import torch.nn.functional as F
 
 from .base import PROPRIO_DIM, BackboneConfig
 from .bridgevla_modules import (FrozenImageEncoder, TokenTransformer, convex_upsample, sample_grid_tokens,

@@ -14,7 +14,7 @@ pixel-shuffle decoder from the tokens, to train in minutes on a CPU.
 
 from __future__ import annotations
 
-from typing import Any, Callable, Mapping
+from typing import Callable
 
 import torch
 import torch.nn.functional as F

@@ -32,7 +32,6 @@ from typing import Callable, Optional, Sequence
 import numpy as np
 import torch
 import torch.nn as nn
-import torch.nn.functional as F
 
 from .base import PROPRIO_DIM, BackboneConfig
 
@@ -100,7 +99,7 @@ class PerActConfig(BackboneConfig):
     voxel_bounds: tuple[tuple[float, float, float], tuple[float, float, float]] = (
         (-0.35, -0.45, -0.005), (0.35, 0.45, 0.6))
     grid: int = 32                 # voxels per axis (PerAct: 100)
-    stem_channels: int = 16        # 3D conv stem width (PerAct: 64)
+    stem_channels: int = 8         # 3D conv stem width (PerAct: 64; 16 costs 1.7x the CPU per step)
     patch: int = 4                 # 3D patch side (PerAct: 5)
     dim: int = 128                 # token / latent width (PerAct: 512)
     num_latents: int = 128         # Perceiver latents (PerAct: 2048)

@@ -17,7 +17,6 @@ from dataclasses import dataclass
 from typing import Any, Mapping
 
 import torch
-from torch import nn
 
 from .base import PROPRIO_DIM, KeyframeBackbone, mlp, scene_cube
 from .heads import discrete_losses, gaussian_targets, heatmap_probs, recover_point, soft_cross_entropy
