@@ -9,6 +9,9 @@ and in process CPU time: on a shared machine the wall-clock numbers depend on th
 the CPU-time ones much less.
 
     nice -n 10 .venv/bin/python benchmarks/bench_backbones.py [--backbones rvt rvt2] [--steps 6] [--json out.json]
+
+A backbone may carry config overrides, ``NAME:KEY=VALUE[,KEY=VALUE]`` (values read as YAML),
+so that variants are compared in one run, e.g. ``--backbones peract peract:stem_channels=16``.
 """
 
 from __future__ import annotations
@@ -20,17 +23,32 @@ import sys
 import time
 
 
-def bench(name: str, steps: int, batch_size: int, threads: int) -> dict:
+def parse_spec(spec: str) -> tuple[str, dict]:
+    """``NAME[:KEY=VALUE,...]`` -> (NAME, {KEY: YAML value})."""
+    import yaml
+
+    name, _, rest = spec.partition(":")
+    options = {}
+    for item in filter(None, rest.split(",")):
+        key, eq, value = item.partition("=")
+        if not eq:
+            raise SystemExit(f"bench_backbones: bad override {item!r} in {spec!r} (expected KEY=VALUE)")
+        options[key.strip()] = yaml.safe_load(value)
+    return name, options
+
+
+def bench(spec: str, steps: int, batch_size: int, threads: int) -> dict:
     import numpy as np
     import torch
 
     from lexibench_plugins.backbones.registry import model_class
     from lexibench_plugins.backbones.samples import make_batch, synthetic_samples
 
+    name, options = parse_spec(spec)
     torch.set_num_threads(threads)
     torch.manual_seed(0)
     cls = model_class(name)
-    cfg = cls.config_cls()
+    cfg = cls.config_cls(**options)
     model = cls(cfg)
     samples = synthetic_samples(max(batch_size, 32), cfg.num_points, seed=0)
     lang = np.random.default_rng(0).normal(size=(len(samples.instructions), 384)).astype(np.float32)
@@ -62,7 +80,7 @@ def bench(name: str, steps: int, batch_size: int, threads: int) -> dict:
             iw.append(time.perf_counter() - w0)
             ic.append(time.process_time() - c0)
     return {
-        "backbone": name, "parameters": model.num_parameters(), "batch_size": batch_size, "threads": threads,
+        "backbone": spec, "parameters": model.num_parameters(), "batch_size": batch_size, "threads": threads,
         "train_samples_per_s_wall": round(batch_size / float(np.median(walls)), 2),
         "train_samples_per_cpu_s": round(batch_size / float(np.median(cpus)), 2),
         "infer_ms_wall": round(1000 * float(np.median(iw)), 1),

@@ -6,13 +6,12 @@ rgb, occupancy, voxel coordinates) over the workspace box, a 3D conv stem and 4^
 embedding give 512 voxel tokens, Perceiver latents cross-attend to the voxel tokens, the
 instruction's MiniLM token embeddings and a proprio token, a latent self-attention stack
 follows, the voxel tokens read the latents back and are upsampled to a Q-value per voxel.
-Translation = the best voxel (cross-entropy over the whole grid: PerAct's one-hot target
-with ``trans_sigma=0``, by default a Gaussian of one voxel, see below) plus a sub-voxel offset (CPU-scale addition, see :mod:`.peract_net`); rotation
+Translation = the best voxel (cross-entropy over the whole grid: PerAct's one-hot target,
+or a Gaussian of ``trans_sigma`` voxels) plus a sub-voxel offset (CPU-scale addition, see :mod:`.peract_net`); rotation
 (72 bins x 3 Euler axes, independent as in PerAct), gripper open and ignore-collisions
 come from the max-pooled latents and decoded voxel features.
 
-Deviations (and what restores them): the Gaussian translation target (``trans_sigma``,
-1 voxel; ``trans_sigma=0`` is PerAct's one-hot); grid 32^3 over a 0.70 x 0.90 x 0.605 m box instead of
+Deviations (and what restores them): grid 32^3 over a 0.70 x 0.90 x 0.605 m box instead of
 100^3 over a 1 m cube (``--option grid=100`` with a cubic ``voxel_bounds``, at ~30x the
 compute); 128 latents x 128 (PerAct: 2048 x 512) and 4 latent layers (6); MiniLM tokens
 instead of CLIP's; PerAct's own voxel-space augmentation is replaced by the shared SE(3)

@@ -11,10 +11,9 @@ from pooled features. Here, at CPU scale (say so wherever numbers are quoted):
   (0.70 x 0.90 x 0.605 m: voxels of 2.2 x 2.8 x 1.9 cm, anisotropic; PerAct: 1 cm cubes);
   ``offset_head`` adds a sub-voxel offset regression (PerAct has none; its 1 cm voxels do
   not need it; ``offset_head=False`` restores PerAct's argmax-voxel-centre translation);
-- the translation target is a Gaussian over the voxels (``trans_sigma`` = 1 voxel, soft
-  cross-entropy, as RVT's heatmaps) instead of PerAct's one-hot voxel: at a CPU budget of a
-  few thousand steps the one-hot softmax over 32,768 voxels barely localises
-  (``trans_sigma=0`` restores PerAct's target);
+- ``trans_sigma`` > 0 replaces PerAct's one-hot voxel target by a Gaussian over the voxels
+  (soft cross-entropy, as RVT's heatmaps); the default 0 is PerAct's target (one voxel of
+  1 gave no measured gain at 3,606 steps: docs/backbones.md, session 11);
 - 4^3 patches (8^3 = 512 tokens), 128 latents x 128, 4 self-attention layers;
 - language tokens are all-MiniLM-L6-v2 token embeddings (PerAct: CLIP's 77 tokens; no CLIP
   weights can be fetched here).
@@ -109,7 +108,7 @@ class PerActConfig(BackboneConfig):
     text: str = "tokens"            # "tokens": MiniLM token embeddings; "sentence": the pooled vector
     proprio_dim: int = PROPRIO_DIM
     offset_head: bool = True       # sub-voxel offset (not in PerAct; see module docstring)
-    trans_sigma: float = 1.0       # translation target: Gaussian of this std (voxels); 0 = PerAct's one-hot
+    trans_sigma: float = 0.0       # translation target: 0 = PerAct's one-hot; > 0: a Gaussian of this std (voxels)
 
     def __post_init__(self) -> None:
         # checkpoints store the box as nested lists; keep one canonical (hashable) form
