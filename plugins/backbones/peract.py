@@ -6,10 +6,11 @@ rgb, occupancy, voxel coordinates) over the workspace box, a 3D conv stem and 4^
 embedding give 512 voxel tokens, Perceiver latents cross-attend to the voxel tokens, the
 instruction's MiniLM token embeddings and a proprio token, a latent self-attention stack
 follows, the voxel tokens read the latents back and are upsampled to a Q-value per voxel.
-Translation = the best voxel (cross-entropy over the whole grid: PerAct's one-hot target,
-or a Gaussian of ``trans_sigma`` voxels) plus a sub-voxel offset (CPU-scale addition, see :mod:`.peract_net`); rotation
-(72 bins x 3 Euler axes, independent as in PerAct), gripper open and ignore-collisions
-come from the max-pooled latents and decoded voxel features.
+Translation = the best voxel (cross-entropy over the whole grid: PerAct's one-hot
+target, or a Gaussian of ``trans_sigma`` voxels) plus a sub-voxel offset (CPU-scale
+addition, see :mod:`.peract_net`); rotation (72 bins x 3 Euler axes, independent as in
+PerAct), gripper open and ignore-collisions come from the max-pooled latents and decoded
+voxel features.
 
 Deviations (and what restores them): grid 32^3 over a 0.70 x 0.90 x 0.605 m box instead of
 100^3 over a 1 m cube (``--option grid=100`` with a cubic ``voxel_bounds``, at ~30x the
@@ -28,17 +29,24 @@ import torch.nn.functional as F
 
 from .base import KeyframeBackbone
 from .bridgevla import text_tokens
+from .heads import soft_cross_entropy
 from .peract_net import PerActConfig, PerActNet, voxel_centres, voxelize
 
 __all__ = ["PerActConfig", "PerActBackbone", "MODEL_CLASS", "target_voxels", "gaussian_voxel_targets"]
 
 
+def _voxel_coords(pos: torch.Tensor, bounds, grid: int) -> torch.Tensor:
+    """(B, 3) continuous voxel coordinates of world points (B, 3): 0 at the box's lower
+    corner, ``grid`` at its upper one (not clamped)."""
+    lo = torch.tensor(bounds[0], dtype=torch.float32)
+    hi = torch.tensor(bounds[1], dtype=torch.float32)
+    return (pos.float() - lo) / (hi - lo) * grid
+
+
 def target_voxels(pos: torch.Tensor, bounds, grid: int) -> tuple[torch.Tensor, torch.Tensor]:
     """Flat voxel indices (B,) of world points (B, 3) and their sub-voxel offsets (B, 3) in
     voxel units, in [-0.5, 0.5] (points outside the box are clamped onto its border voxels)."""
-    lo = torch.tensor(bounds[0], dtype=torch.float32)
-    hi = torch.tensor(bounds[1], dtype=torch.float32)
-    cont = (pos.float() - lo) / (hi - lo) * grid
+    cont = _voxel_coords(pos, bounds, grid)
     idx = torch.clamp(cont.floor().long(), 0, grid - 1)
     offset = torch.clamp(cont - idx.float() - 0.5, -0.5, 0.5)
     flat = (idx[:, 0] * grid + idx[:, 1]) * grid + idx[:, 2]
@@ -50,12 +58,10 @@ def gaussian_voxel_targets(pos: torch.Tensor, bounds, grid: int, sigma: float) -
     voxels (per axis, in voxel units) around each point's continuous voxel coordinate,
     normalised to sum to one over the grid (flattened in the (x, y, z) order of
     :func:`target_voxels`). Points outside the box are clamped onto it first."""
-    lo = torch.tensor(bounds[0], dtype=torch.float32)
-    hi = torch.tensor(bounds[1], dtype=torch.float32)
-    cont = torch.clamp((pos.float() - lo) / (hi - lo), 0.0, 1.0) * grid          # (B, 3) voxel units
-    centres = torch.arange(grid, dtype=torch.float32) + 0.5                     # (G,)
+    cont = torch.clamp(_voxel_coords(pos, bounds, grid), 0.0, float(grid))          # (B, 3)
+    centres = torch.arange(grid, dtype=torch.float32) + 0.5                        # (G,)
     axis = torch.exp(-0.5 * ((centres[None, None] - cont[:, :, None]) / sigma) ** 2)  # (B, 3, G)
-    axis = axis / axis.sum(-1, keepdim=True)                                     # separable: the product sums to one
+    axis = axis / axis.sum(-1, keepdim=True)                                        # separable: the product sums to one
     return (axis[:, 0, :, None, None] * axis[:, 1, None, :, None] * axis[:, 2, None, None, :]).flatten(1)
 
 
@@ -94,7 +100,7 @@ class PerActBackbone(KeyframeBackbone):
         flat, offset = target_voxels(batch["target_pos"], cfg.voxel_bounds, cfg.grid)
         if cfg.trans_sigma > 0:
             soft = gaussian_voxel_targets(batch["target_pos"], cfg.voxel_bounds, cfg.grid, cfg.trans_sigma)
-            trans = -(soft * F.log_softmax(out["q"], dim=-1)).sum(-1).mean()
+            trans = soft_cross_entropy(out["q"][:, None], soft[:, None])  # one "view" of G^3 cells
         else:
             trans = F.cross_entropy(out["q"], flat)
         b = flat.shape[0]

@@ -12,8 +12,8 @@ from pooled features. Here, at CPU scale (say so wherever numbers are quoted):
   ``offset_head`` adds a sub-voxel offset regression (PerAct has none; its 1 cm voxels do
   not need it; ``offset_head=False`` restores PerAct's argmax-voxel-centre translation);
 - ``trans_sigma`` > 0 replaces PerAct's one-hot voxel target by a Gaussian over the voxels
-  (soft cross-entropy, as RVT's heatmaps); the default 0 is PerAct's target (one voxel of
-  1 gave no measured gain at 3,606 steps: docs/backbones.md, session 11);
+  (soft cross-entropy, as RVT's heatmaps); the default 0 is PerAct's target (a sigma of one
+  voxel gave no measured gain at 3,606 steps: docs/backbones.md, session 11);
 - 4^3 patches (8^3 = 512 tokens), 128 latents x 128, 4 self-attention layers;
 - language tokens are all-MiniLM-L6-v2 token embeddings (PerAct: CLIP's 77 tokens; no CLIP
   weights can be fetched here).
@@ -98,7 +98,7 @@ class PerActConfig(BackboneConfig):
     voxel_bounds: tuple[tuple[float, float, float], tuple[float, float, float]] = (
         (-0.35, -0.45, -0.005), (0.35, 0.45, 0.6))
     grid: int = 32                 # voxels per axis (PerAct: 100)
-    stem_channels: int = 8         # 3D conv stem width (PerAct: 64; 16 costs 1.7x the CPU per step)
+    stem_channels: int = 8         # 3D conv stem width (PerAct: 64; 16 costs 1.5x the CPU per step)
     patch: int = 4                 # 3D patch side (PerAct: 5)
     dim: int = 128                 # token / latent width (PerAct: 512)
     num_latents: int = 128         # Perceiver latents (PerAct: 2048)
