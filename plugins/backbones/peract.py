@@ -29,7 +29,7 @@ import torch.nn.functional as F
 
 from .base import KeyframeBackbone
 from .bridgevla import text_tokens
-from .heads import soft_cross_entropy
+from .heads import discrete_losses, soft_cross_entropy
 from .peract_net import PerActConfig, PerActNet, voxel_centres, voxelize
 
 __all__ = ["PerActConfig", "PerActBackbone", "MODEL_CLASS", "target_voxels", "gaussian_voxel_targets"]
@@ -106,11 +106,9 @@ class PerActBackbone(KeyframeBackbone):
         b = flat.shape[0]
         off = out["offset"][torch.arange(b), :, flat]  # (B, 3)
         off_loss = (off - offset).abs().sum(-1).mean() if cfg.offset_head else torch.zeros(())
-        rot = sum(F.cross_entropy(out["rot_logits"][:, i], batch["target_rot_bins"][:, i].long()) for i in range(3))
-        grip = F.cross_entropy(out["grip_logits"], batch["target_grip"].long())
-        coll = F.cross_entropy(out["coll_logits"], batch["target_coll"].long())
-        parts = {"trans": trans, "offset": off_loss, "rot": rot, "grip": grip, "coll": coll}
-        return trans + off_loss + rot + grip + coll, {k: float(v.detach()) for k, v in parts.items()}
+        parts = {"trans": trans, "offset": off_loss, **discrete_losses(out, batch)}
+        return (trans + off_loss + parts["rot"] + parts["grip"] + parts["coll"],
+                {k: float(v.detach()) for k, v in parts.items()})
 
     @torch.no_grad()
     def predict(self, batch: Mapping[str, Any]) -> dict[str, torch.Tensor]:
