@@ -10,7 +10,9 @@ Translation = the best voxel (cross-entropy over the whole grid: PerAct's one-ho
 target, or a Gaussian of ``trans_sigma`` voxels) plus a sub-voxel offset (CPU-scale
 addition, see :mod:`.peract_net`); rotation (72 bins x 3 Euler axes, independent as in
 PerAct), gripper open and ignore-collisions come from the max-pooled latents and decoded
-voxel features.
+voxel features (PerAct), plus, with ``rot_readout="local"``, the decoded patch token and
+voxel features at the translation voxel (the target voxel when training, the best one when
+acting: RVT-2's and BridgeVLA's read-out at the predicted point, not PerAct's).
 
 Deviations (and what restores them): grid 32^3 over a 0.70 x 0.90 x 0.605 m box instead of
 100^3 over a 1 m cube (``--option grid=100`` with a cubic ``voxel_bounds``, at ~30x the
@@ -85,11 +87,16 @@ class PerActBackbone(KeyframeBackbone):
         return torch.stack([voxelize(pts[i][mask[i]], self.config.voxel_bounds, self.config.grid)
                             for i in range(pts.shape[0])])
 
-    def forward(self, batch: Mapping[str, Any]) -> dict[str, torch.Tensor]:
-        """Voxel logits, offsets and discrete logits of a batch."""
-        text, pad = text_tokens(batch, self.config.max_text_tokens, self.config.text)
+    def forward(self, batch: Mapping[str, Any], teacher: bool = True) -> dict[str, torch.Tensor]:
+        """Voxel logits, offsets and discrete logits of a batch; with ``rot_readout="local"``
+        the discrete heads read the target voxel (``teacher``, training) or the best one."""
+        cfg = self.config
+        text, pad = text_tokens(batch, cfg.max_text_tokens, cfg.text)
         hook = (lambda t: self.inject_tokens(t, batch)) if self.injection_active(batch) else None
-        out = self.net(self._voxels(batch), text, pad, batch["proprio"].float(), token_hook=hook)
+        point = None
+        if teacher and cfg.rot_readout == "local":
+            point = target_voxels(batch["target_pos"], cfg.voxel_bounds, cfg.grid)[0]
+        out = self.net(self._voxels(batch), text, pad, batch["proprio"].float(), token_hook=hook, point_index=point)
         return {"q": out["q"], "offset": out["offset"], "rot_logits": out["rot"], "grip_logits": out["grip"],
                 "coll_logits": out["coll"]}
 
@@ -113,7 +120,7 @@ class PerActBackbone(KeyframeBackbone):
     @torch.no_grad()
     def predict(self, batch: Mapping[str, Any]) -> dict[str, torch.Tensor]:
         """The best voxel's centre (+ offset), the best rotation bins, gripper, collision."""
-        out = self.forward(batch)
+        out = self.forward(batch, teacher=False)
         best = out["q"].argmax(-1)
         b = best.shape[0]
         pos = self.centres[best] + out["offset"][torch.arange(b), :, best] * self.voxel_size

@@ -14,6 +14,9 @@ from pooled features. Here, at CPU scale (say so wherever numbers are quoted):
 - ``trans_sigma`` > 0 replaces PerAct's one-hot voxel target by a Gaussian over the voxels
   (soft cross-entropy, as RVT's heatmaps); the default 0 is PerAct's target (a sigma of one
   voxel gave no measured gain at 3,606 steps: docs/backbones.md, session 11);
+- ``rot_readout="local"`` adds the features at the translation voxel to the rotation,
+  gripper and collision heads' input (not in PerAct, whose heads read pooled features
+  only; "global" restores it);
 - 4^3 patches (8^3 = 512 tokens), 128 latents x 128, 4 self-attention layers;
 - language tokens are all-MiniLM-L6-v2 token embeddings (PerAct: CLIP's 77 tokens; no CLIP
   weights can be fetched here).
@@ -109,6 +112,8 @@ class PerActConfig(BackboneConfig):
     proprio_dim: int = PROPRIO_DIM
     offset_head: bool = True       # sub-voxel offset (not in PerAct; see module docstring)
     trans_sigma: float = 0.0       # translation target: 0 = PerAct's one-hot; > 0: a Gaussian of this std (voxels)
+    rot_readout: str = "global"     # rotation/gripper/collision features: "global" = PerAct's max-pooled
+    #                                 latents + voxels; "local" adds the features at the translation voxel
 
     def __post_init__(self) -> None:
         # checkpoints store the box as nested lists; keep one canonical (hashable) form
@@ -116,6 +121,8 @@ class PerActConfig(BackboneConfig):
         self.voxel_bounds = (tuple(float(x) for x in lo), tuple(float(x) for x in hi))
         if not self.trans_sigma >= 0:
             raise ValueError(f"trans_sigma must be >= 0 voxels (0: one-hot), got {self.trans_sigma}")
+        if self.rot_readout not in ("global", "local"):
+            raise ValueError(f"rot_readout must be 'global' or 'local', got {self.rot_readout!r}")
 
 
 class _CrossAttn(nn.Module):
@@ -159,19 +166,24 @@ class PerActNet(nn.Module):
         self.unpatch = nn.ConvTranspose3d(d, c, p, stride=p)
         self.q_head = nn.Conv3d(2 * c, 4 if cfg.offset_head else 1, 1)
         feat = d + 2 * c
+        if cfg.rot_readout == "local":
+            feat *= 2  # + the decoded patch token and the voxel features at the translation voxel
         self.feat_mlp = nn.Sequential(nn.Linear(feat, 2 * d), nn.GELU(), nn.Linear(2 * d, 2 * d), nn.GELU())
         self.rot = nn.Linear(2 * d, 3 * cfg.num_rotation_bins)
         self.grip = nn.Linear(2 * d, 2)
         self.coll = nn.Linear(2 * d, 2)
 
     def forward(self, voxels: torch.Tensor, text: torch.Tensor, text_pad: torch.Tensor, proprio: torch.Tensor,
-                token_hook: Optional[Callable[[torch.Tensor], tuple[torch.Tensor, int]]] = None
-                ) -> dict[str, torch.Tensor]:
+                token_hook: Optional[Callable[[torch.Tensor], tuple[torch.Tensor, int]]] = None,
+                point_index: Optional[torch.Tensor] = None) -> dict[str, torch.Tensor]:
         """``voxels`` (B, 10, G, G, G) from :func:`voxelize`; ``text`` (B, L, text_dim) with
         ``text_pad`` (B, L) True at padding; ``proprio`` (B, proprio_dim).
         ``token_hook(tokens) -> (tokens, n_extra)`` is the code injector's entry
         (``KeyframeBackbone.inject_tokens``): it FiLMs the input sequence the latents read
         and appends ``n_extra`` tokens to it; None computes the base policy.
+        ``point_index`` (B,) flat voxel indices where ``rot_readout="local"`` reads its
+        features (the target voxel when training, as RVT-2 and BridgeVLA do); None: the
+        best voxel of ``q``.
 
         Returns ``q`` (B, G^3) voxel logits (flattened in (x, y, z) order), ``offset``
         (B, 3, G^3) sub-voxel offsets in voxel units in [-0.5, 0.5] (zeros without the
@@ -179,7 +191,8 @@ class PerActNet(nn.Module):
         """
         cfg = self.cfg
         b = voxels.shape[0]
-        s = self.stem(voxels)
+        # channels-last 3D: the same convolution; measured 1.8x faster for the stem, 1.2x per training step
+        s = self.stem(voxels.contiguous(memory_format=torch.channels_last_3d))
         pt = self.patchify(s)                                   # (B, d, g, g, g)
         g = pt.shape[-1]
         tok = pt.flatten(2).transpose(1, 2) + self.patch_pos + self.type_embed[0]
@@ -200,7 +213,14 @@ class PerActNet(nn.Module):
         head = self.q_head(vox).flatten(2)                      # (B, 1|4, G^3)
         q = head[:, 0]
         offset = (torch.sigmoid(head[:, 1:4]) - 0.5) if cfg.offset_head else torch.zeros(b, 3, q.shape[1])
-        pooled = torch.cat([lat.max(1).values, vox.flatten(2).max(2).values], -1)
-        h = self.feat_mlp(pooled)
+        feats = [lat.max(1).values, vox.flatten(2).max(2).values]
+        if cfg.rot_readout == "local":
+            idx = q.argmax(-1) if point_index is None else point_index
+            gg, p = cfg.grid, cfg.patch
+            i, j, k = idx // (gg * gg), idx // gg % gg, idx % gg
+            patch = ((i // p) * g + j // p) * g + k // p
+            rows = torch.arange(b)
+            feats += [dec[rows, patch], vox.flatten(2)[rows, :, idx]]
+        h = self.feat_mlp(torch.cat(feats, -1))
         return {"q": q, "offset": offset, "rot": self.rot(h).view(b, 3, cfg.num_rotation_bins),
                 "grip": self.grip(h), "coll": self.coll(h), "summary": h}

@@ -199,3 +199,28 @@ def test_checkpoint_round_trip(tmp_path, synthetic, lang_table):
     (tmp_path / "model.safetensors").write_bytes(b"not safetensors")
     with pytest.raises(LexibenchError, match="corrupt backbone checkpoint"):
         load_checkpoint(tmp_path)
+
+
+def test_local_readout_reads_the_translation_voxel(synthetic, lang_table):
+    """``rot_readout="local"``: the discrete heads read the voxel they are given (the target
+    voxel when training), the best voxel when predicting; "global" ignores the voxel."""
+    from lexibench_plugins.backbones.bridgevla import text_tokens
+    from lexibench_plugins.backbones.peract import target_voxels
+
+    cfg = _tiny(rot_readout="local")
+    m = _model(cfg).eval()
+    b = _batch(synthetic, lang_table, cfg)
+    text, pad = text_tokens(b, cfg.max_text_tokens, cfg.text)
+    run = lambda cfg_m, point: cfg_m.net(cfg_m._voxels(b), text, pad, b["proprio"].float(), point_index=point)  # noqa: E731
+    with torch.no_grad():
+        free = run(m, None)
+        best = free["q"].argmax(-1)
+        assert torch.equal(run(m, best)["rot"], free["rot"])
+        assert not torch.equal(run(m, (best + 77) % cfg.grid ** 3)["rot"], free["rot"])
+        flat, _ = target_voxels(b["target_pos"], cfg.voxel_bounds, cfg.grid)
+        assert torch.equal(m(b)["rot_logits"], run(m, flat)["rot"])          # teacher forcing
+        assert torch.equal(m.predict(b)["rot_bins"], free["rot"].argmax(-1))  # the best voxel
+        glob = _model(_tiny()).eval()
+        assert torch.equal(run(glob, None)["rot"], run(glob, (best + 77) % cfg.grid ** 3)["rot"])
+    with pytest.raises(ValueError, match="rot_readout"):
+        _tiny(rot_readout="centre")
