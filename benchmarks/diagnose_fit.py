@@ -12,6 +12,13 @@ demos needs more demos, augmentation or steps.
 
     nice -n 10 .venv/bin/python benchmarks/diagnose_fit.py --backbone rvt --demos /work/data/demos/atomaction \\
         --tasks pick_cube --steps 1000 [--no-augment] [--option resolution=48] [--json out.json]
+
+With ``--checkpoint DIR`` it trains nothing: it loads a ``lexibench train policy`` checkpoint
+and reports the same measures, per task too, on the samples of ``--tasks`` (default: every
+task with a demo file in ``--demos``; the checkpoint trained on all of them, so this is its
+fit, not generalisation), e.g. to see which head of an under-performing policy is short:
+
+    .venv/bin/python benchmarks/diagnose_fit.py --checkpoint /work/data/peract --demos /work/data/demos/atomaction
 """
 
 from __future__ import annotations
@@ -22,7 +29,7 @@ import time
 from pathlib import Path
 
 
-def evaluate(model, samples, idx, lang):
+def evaluate(model, samples, idx, lang, per_task=False):
     import numpy as np
     import torch
 
@@ -42,18 +49,26 @@ def evaluate(model, samples, idx, lang):
     model.train()
     err, ang, grip = np.concatenate(errs), np.concatenate(angs), np.concatenate(grips)
     kf = samples.keyframe[idx]
-    return {"position_median_cm": round(float(np.median(err)) * 100, 2),
+    out = {"position_median_cm": round(float(np.median(err)) * 100, 2),
             "position_under_2cm": round(float((err < 0.02).mean()), 3),
             "rotation_median_deg": round(float(np.median(ang)), 1), "gripper_accuracy": round(float(grip.mean()), 3),
             "position_median_cm_by_keyframe": {int(k): round(float(np.median(err[kf == k])) * 100, 1)
                                                for k in np.unique(kf)}}
+    if per_task:
+        tid = samples.task_id[idx]
+        out["by_task"] = {samples.tasks[t]: {"position_median_cm": round(float(np.median(err[tid == t])) * 100, 1),
+                                             "rotation_median_deg": round(float(np.median(ang[tid == t])), 1),
+                                             "gripper_accuracy": round(float(grip[tid == t].mean()), 3)}
+                          for t in np.unique(tid)}
+    return out
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--backbone", default="rvt")
     ap.add_argument("--demos", required=True, help="directory of <task>.h5 demo files")
-    ap.add_argument("--tasks", nargs="+", required=True)
+    ap.add_argument("--tasks", nargs="+", help="tasks to use [default with --checkpoint: every demo file]")
+    ap.add_argument("--checkpoint", help="evaluate this trained checkpoint instead of training")
     ap.add_argument("--held-out", type=int, default=4, help="last demos of each task kept out of training")
     ap.add_argument("--steps", type=int, default=1000)
     ap.add_argument("--batch-size", type=int, default=16)
@@ -72,17 +87,33 @@ def main() -> None:
     from lexibench_plugins.backbones.language import encode
     from lexibench_plugins.backbones.registry import model_class
     from lexibench_plugins.backbones.samples import build_samples, demo_files, make_batch
-    from lexibench_plugins.backbones.training import TrainOptions, batch_indices, build_model, lr_at
+    from lexibench_plugins.backbones.training import (TrainOptions, batch_indices, build_model,
+                                                      load_checkpoint, lr_at)
 
     torch.set_num_threads(1)
-    cls = model_class(args.backbone)
-    overrides = {k: yaml.safe_load(v) for k, v in (o.split("=", 1) for o in args.option)}
-    cfg = cls.config_cls.from_dict({**cls.config_cls().to_dict(), **overrides})
-    files, missing = demo_files(args.demos, args.tasks)
+    if args.checkpoint:
+        model, meta = load_checkpoint(args.checkpoint)
+        cfg = model.config
+    else:
+        cls = model_class(args.backbone)
+        overrides = {k: yaml.safe_load(v) for k, v in (o.split("=", 1) for o in args.option)}
+        cfg = cls.config_cls.from_dict({**cls.config_cls().to_dict(), **overrides})
+    tasks = args.tasks or (sorted(p.stem for p in Path(args.demos).glob("*.h5")) if args.checkpoint else None)
+    if not tasks:
+        raise SystemExit("--tasks is required without --checkpoint (and --demos holds no <task>.h5)")
+    files, missing = demo_files(args.demos, tasks)
     if missing:
         raise SystemExit(f"no demos for {missing} in {args.demos}")
     samples = build_samples(files, cfg.cameras, cfg.num_points, None, Path(args.cache), print)
     lang = encode(samples.instructions)
+    if args.checkpoint:
+        row = {"checkpoint": args.checkpoint, "backbone": meta["backbone"], "step": meta["train"]["step"],
+               "train": evaluate(model, samples, np.arange(len(samples)), lang, per_task=True)}
+        print(json.dumps(row, indent=1))
+        if args.json:
+            Path(args.json).write_text(json.dumps({"args": vars(args), "config": cfg.to_dict(), "log": [row]},
+                                                  indent=1))
+        return
     held = np.zeros(len(samples), dtype=bool)
     for t in np.unique(samples.task_id) if args.held_out else []:
         demos = np.unique(samples.demo_id[samples.task_id == t])
