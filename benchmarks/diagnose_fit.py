@@ -100,7 +100,8 @@ def main() -> None:
         cfg = cls.config_cls.from_dict({**cls.config_cls().to_dict(), **overrides})
     tasks = args.tasks or (sorted(p.stem for p in Path(args.demos).glob("*.h5")) if args.checkpoint else None)
     if not tasks:
-        raise SystemExit("--tasks is required without --checkpoint (and --demos holds no <task>.h5)")
+        raise SystemExit(f"no <task>.h5 demo files in {args.demos}" if args.checkpoint
+                         else "--tasks is required without --checkpoint")
     files, missing = demo_files(args.demos, tasks)
     if missing:
         raise SystemExit(f"no demos for {missing} in {args.demos}")
