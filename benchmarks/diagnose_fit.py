@@ -29,6 +29,14 @@ import time
 from pathlib import Path
 
 
+def _measures(err, ang, grip):
+    import numpy as np
+
+    return {"position_median_cm": round(float(np.median(err)) * 100, 2),
+            "position_under_2cm": round(float((err < 0.02).mean()), 3),
+            "rotation_median_deg": round(float(np.median(ang)), 1), "gripper_accuracy": round(float(grip.mean()), 3)}
+
+
 def evaluate(model, samples, idx, lang, per_task=False):
     import numpy as np
     import torch
@@ -49,18 +57,18 @@ def evaluate(model, samples, idx, lang, per_task=False):
     model.train()
     err, ang, grip = np.concatenate(errs), np.concatenate(angs), np.concatenate(grips)
     kf = samples.keyframe[idx]
-    out = {"position_median_cm": round(float(np.median(err)) * 100, 2),
-            "position_under_2cm": round(float((err < 0.02).mean()), 3),
-            "rotation_median_deg": round(float(np.median(ang)), 1), "gripper_accuracy": round(float(grip.mean()), 3),
-            "position_median_cm_by_keyframe": {int(k): round(float(np.median(err[kf == k])) * 100, 1)
-                                               for k in np.unique(kf)}}
+    out = {**_measures(err, ang, grip),
+           "position_median_cm_by_keyframe": {int(k): round(float(np.median(err[kf == k])) * 100, 1)
+                                              for k in np.unique(kf)}}
     if per_task:
         tid = samples.task_id[idx]
-        out["by_task"] = {samples.tasks[t]: {"position_median_cm": round(float(np.median(err[tid == t])) * 100, 1),
-                                             "rotation_median_deg": round(float(np.median(ang[tid == t])), 1),
-                                             "gripper_accuracy": round(float(grip[tid == t].mean()), 3)}
+        out["by_task"] = {samples.tasks[t]: _measures(err[tid == t], ang[tid == t], grip[tid == t])
                           for t in np.unique(tid)}
     return out
+
+
+def write_json(path, args, cfg, log):
+    Path(path).write_text(json.dumps({"args": vars(args), "config": cfg.to_dict(), "log": log}, indent=1))
 
 
 def main() -> None:
@@ -76,7 +84,7 @@ def main() -> None:
     ap.add_argument("--no-augment", action="store_true")
     ap.add_argument("--eval-every", type=int, default=200)
     ap.add_argument("--option", action="append", default=[], metavar="KEY=VALUE", help="config override")
-    ap.add_argument("--cache", default="artifacts/cache/backbone-samples")
+    ap.add_argument("--cache", help="sample cache [default: the training command's, under $LEXIBENCH_ARTIFACTS]")
     ap.add_argument("--json", help="write the evaluations here")
     args = ap.parse_args()
 
@@ -86,13 +94,17 @@ def main() -> None:
 
     from lexibench_plugins.backbones.language import encode
     from lexibench_plugins.backbones.registry import model_class
-    from lexibench_plugins.backbones.samples import build_samples, demo_files, make_batch
+    from lexibench.errors import LexibenchError
+    from lexibench_plugins.backbones.samples import artifacts_root, build_samples, demo_files, make_batch
     from lexibench_plugins.backbones.training import (TrainOptions, batch_indices, build_model,
                                                       load_checkpoint, lr_at)
 
     torch.set_num_threads(1)
     if args.checkpoint:
-        model, meta = load_checkpoint(args.checkpoint)
+        try:
+            model, meta = load_checkpoint(args.checkpoint)
+        except LexibenchError as exc:
+            raise SystemExit(f"error: {exc}") from None
         cfg = model.config
     else:
         cls = model_class(args.backbone)
@@ -105,15 +117,15 @@ def main() -> None:
     files, missing = demo_files(args.demos, tasks)
     if missing:
         raise SystemExit(f"no demos for {missing} in {args.demos}")
-    samples = build_samples(files, cfg.cameras, cfg.num_points, None, Path(args.cache), print)
+    cache = Path(args.cache) if args.cache else artifacts_root() / "cache" / "backbone-samples"
+    samples = build_samples(files, cfg.cameras, cfg.num_points, None, cache, print)
     lang = encode(samples.instructions)
     if args.checkpoint:
         row = {"checkpoint": args.checkpoint, "backbone": meta["backbone"], "step": meta["train"]["step"],
                "train": evaluate(model, samples, np.arange(len(samples)), lang, per_task=True)}
         print(json.dumps(row, indent=1))
         if args.json:
-            Path(args.json).write_text(json.dumps({"args": vars(args), "config": cfg.to_dict(), "log": [row]},
-                                                  indent=1))
+            write_json(args.json, args, cfg, [row])
         return
     held = np.zeros(len(samples), dtype=bool)
     for t in np.unique(samples.task_id) if args.held_out else []:
@@ -145,7 +157,7 @@ def main() -> None:
             log.append(row)
             print(json.dumps(row), flush=True)
     if args.json:
-        Path(args.json).write_text(json.dumps({"args": vars(args), "config": cfg.to_dict(), "log": log}, indent=1))
+        write_json(args.json, args, cfg, log)
 
 
 if __name__ == "__main__":
