@@ -416,6 +416,98 @@ def validate(file):
     click.echo(f"{file}: valid suite {s.name!r} with {len(s.tasks)} tasks ({note})")
 
 
+def _run_command(config: dict[str, Any]) -> str:
+    """The ``lexibench run`` command line of a one-arm run's manifest configuration."""
+    import shlex
+
+    arm = config["arms"][0]
+    parts = ["lexibench", "run", "--suite", config["suite"]["name"], "--backbone", arm["backbone"]]
+    for k, v in sorted(arm.get("backbone_options", {}).items()):
+        parts += ["--backbone-option", f"{k}={v}"]
+    parts += ["--seeds", ",".join(str(s) for s in config["seeds"]), "--episodes", str(config["episodes"])]
+    if config.get("tasks"):
+        parts += ["--tasks", ",".join(config["tasks"])]
+    return " ".join(shlex.quote(p) for p in parts)
+
+
+@cli.group()
+def zoo():
+    """The model zoo: trained artifacts in the repository's zoo/ folder, with their cards."""
+
+
+@zoo.command("list")
+@click.option("--json", "as_json", is_flag=True, help="Machine-readable output (the cards).")
+def zoo_list(as_json):
+    """One line per entry: kind, backbone, suite, steps, measured success, status."""
+    from tabulate import tabulate
+
+    from . import zoo as zoo_mod
+
+    cards = zoo_mod.entries()
+    if as_json:
+        click.echo(json.dumps(cards, indent=2))
+        return
+    if not cards:
+        click.echo(f"no zoo entries under {zoo_mod.zoo_root()}")
+        return
+    rows = []
+    for c in cards:
+        sched = c["training"]["schedule"]
+        ev = c.get("evaluation") or {}
+        measured = ", ".join(f"{g} {v['mean']:.1f}" + (f" ± {v['std']:.1f}" if v.get("std") is not None else "")
+                             for g, v in ev.get("groups", {}).items() if g != "overall")
+        planned = sched.get("steps_planned")
+        rows.append([c["name"], c["kind"], c.get("backbone") or "-", c.get("suite") or "-",
+                     f"{sched['steps_done']:,}" + (f"/{planned:,}" if planned else ""), measured or "-", c["status"]])
+    click.echo(tabulate(rows, ["entry", "kind", "backbone", "suite", "steps", "measured", "status"]))
+
+
+@zoo.command("show")
+@click.argument("name")
+def zoo_show(name):
+    """Print one entry's card."""
+    from . import zoo as zoo_mod
+
+    card = zoo_mod.load_card(name)
+    click.echo(yaml.safe_dump(card, sort_keys=False, width=110, allow_unicode=True).rstrip())
+
+
+@zoo.command("validate")
+def zoo_validate():
+    """Validate every card against the schema (exit 2 on the first invalid one)."""
+    from . import zoo as zoo_mod
+
+    cards = zoo_mod.entries()
+    click.echo(f"{len(cards)} zoo card(s) valid under {zoo_mod.zoo_root()}")
+
+
+@zoo.command("record")
+@click.argument("name")
+@click.argument("runs", nargs=-1, required=True, type=click.Path(exists=True, file_okay=False))
+@click.option("--step", type=click.IntRange(min=0), default=None,
+              help="Training step the runs evaluated [default: the entry's steps done].")
+@click.option("--note", default=None, help="A remark for the history line.")
+def zoo_record(name, runs, step, note):
+    """Write the measured evaluation of finished RUNS (one arm) into entry NAME's card."""
+    from . import zoo as zoo_mod
+    from .store import load_manifest
+
+    card = zoo_mod.load_card(name)
+    if step is None:
+        step = int(card["training"]["schedule"]["steps_done"])
+    commands = []
+    for r in runs:
+        m = load_manifest(Path(r) / "manifest.json")
+        if m.get("completed", 0) < m.get("planned", 0):
+            raise LexibenchError(f"run {r} is incomplete ({m.get('completed')}/{m.get('planned')} episodes): "
+                                 "finish it with --resume first")
+        commands.append(_run_command(m["config"]))
+    command = " && ".join(commands)
+    ev = zoo_mod.evaluation_from_runs(runs, command, step)
+    card = zoo_mod.record_evaluation(name, ev, note)
+    click.echo(zoo_mod.summary(card))
+
+
 def main(argv: list[str] | None = None) -> None:
     """Entry point: one clear line and a non-zero exit for every expected failure."""
     # SIGTERM ends a run like Ctrl-C: the manifest is closed as interrupted, records kept.

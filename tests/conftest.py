@@ -53,3 +53,10 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if "slow" in item.keywords:
             item.add_marker(skip)
+
+
+@pytest.fixture(autouse=True)
+def _private_zoo(request, tmp_path_factory, monkeypatch):
+    """Tests see an empty model zoo unless marked ``real_zoo`` (the repository's zoo/)."""
+    if "real_zoo" not in request.keywords:
+        monkeypatch.setenv("LEXIBENCH_ZOO", str(tmp_path_factory.mktemp("zoo")))

@@ -5,6 +5,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import time
 from pathlib import Path
 
 import click
@@ -50,10 +51,18 @@ def _default_demos() -> str:
 @click.option("--no-augment", is_flag=True, help="Disable SE(3) augmentation.")
 @click.option("--option", "options", multiple=True, metavar="KEY=VALUE", help="Backbone config override (repeatable).")
 @click.option("--threads", type=click.IntRange(min=1), default=1, show_default=True, help="torch threads.")
+@click.option("--device", type=click.Choice(["auto", "cpu", "cuda"]), default="cpu", show_default=True,
+              help="Where the training loop runs (cuda: bf16 autocast; auto: cuda when torch sees one).")
+@click.option("--stop-after", "stop_after", type=click.FloatRange(min=0.01), default=None, metavar="MIN",
+              help="Save and exit cleanly after MIN minutes of this stint (the schedule follows the step: "
+                   "--resume continues it exactly).")
+@click.option("--zoo", "zoo_entry", default=None, metavar="NAME",
+              help="Train into the model-zoo entry NAME (zoo/NAME: resumed when it holds a checkpoint) and "
+                   "record this stint in its card.yaml.")
 @click.option("--quiet", is_flag=True, help="No progress bar.")
 def train_policy(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, resume, subtask_codes,
                  lexicon_dir, codes_file, subtask_only, adapter_dir, wording, batch_size, lr, seed, no_augment,
-                 options, threads, quiet):
+                 options, threads, device, stop_after, zoo_entry, quiet):
     """Train a keyframe backbone on the suite's demos (resumable; checkpoints in safetensors)."""
     from lexibench.cli import _options
     from lexibench.errors import LexibenchError
@@ -61,13 +70,15 @@ def train_policy(backbone, suite_name, demos_dir, per_task, steps, minutes, out_
     try:
         _train(backbone, suite_name, demos_dir or _default_demos(), per_task, steps, minutes, out_dir, resume,
                subtask_codes, lexicon_dir, codes_file, subtask_only, adapter_dir, wording, batch_size, lr, seed,
-               not no_augment, _options(None, None, options), threads, quiet)
+               not no_augment, _options(None, None, options), threads, quiet, device=device, stop_after=stop_after,
+               zoo_entry=zoo_entry)
     except LexibenchError as exc:
         raise click.ClickException(str(exc)) from None
 
 
 def _train(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, resume, subtask_codes, lexicon_dir,
-           codes_file, subtask_only, adapter_dir, wording, batch_size, lr, seed, augment, overrides, threads, quiet):
+           codes_file, subtask_only, adapter_dir, wording, batch_size, lr, seed, augment, overrides, threads, quiet,
+           device="cpu", stop_after=None, zoo_entry=None):
     from dataclasses import asdict, fields, replace
 
     import torch
@@ -95,6 +106,19 @@ def _train(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, r
         raise LexibenchError("--adapter retrieves the codes: it goes with neither --codes nor --subtask-only")
     if adapter_dir and wording != "planner":
         raise LexibenchError("--adapter retrieves codes for the planner's wording: drop --wording label")
+    if zoo_entry is not None:
+        if out_dir is not None:
+            raise LexibenchError("--zoo NAME trains into zoo/NAME: drop --out")
+        if minutes is not None:
+            raise LexibenchError("a zoo entry trains on a fixed schedule: give --steps (the planned total) "
+                                 "and --stop-after MIN for this stint, not --minutes")
+        from lexibench import zoo
+
+        out_dir = str(zoo.entry_dir(zoo_entry))
+        resume = resume or (Path(out_dir) / "checkpoint.json").exists()
+    from .training import resolve_device
+
+    device = resolve_device(device)
     cls = registry.model_class(backbone)
     cfg = cls.config_cls()
     known = {f.name for f in fields(cfg)}
@@ -118,7 +142,7 @@ def _train(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, r
     samples = build_samples(files, cfg.cameras, cfg.num_points, per_task, cache, log)
     lang = encode(samples.instructions, cache / "text-embeddings.npz")
     opts = TrainOptions(steps=steps, minutes=minutes, batch_size=batch_size, lr=lr, seed=seed, augment=augment,
-                        threads=threads)
+                        threads=threads, device=device)
     injector, conditioning = None, None
     if subtask_codes:
         conditioning = subtask_conditioning(samples)
@@ -157,11 +181,45 @@ def _train(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, r
                        "wording": wording if subtask_codes else None,
                        "missing_tasks": missing}}
     log(f"training {backbone} on {len(samples)} samples ({len(samples.tasks)} tasks) -> {out}")
-    meta = train(backbone, samples, cfg, out, opts, injector=injector, conditioning=conditioning, lang=lang,
-                 resume=resume, extra_meta=extra, progress=not quiet, log=log)
+    start_step = int(read_meta(out)["train"]["step"]) if resume and (out / "checkpoint.json").exists() else 0
+    t0 = time.time()
+    try:
+        meta = train(backbone, samples, cfg, out, opts, injector=injector, conditioning=conditioning, lang=lang,
+                     resume=resume, extra_meta=extra, progress=not quiet, log=log, stop_after_minutes=stop_after)
+    finally:
+        if zoo_entry is not None and (out / "checkpoint.json").exists():
+            _record_stint(zoo_entry, out, start_step, time.time() - t0, threads, device, suite, samples, per_task)
     t = meta["train"]
     click.echo(f"trained {backbone}: {t['step']} steps in {t['elapsed_s']:.0f} s, {t['samples']} samples, "
                f"{t['parameters']} parameters -> {out}")
+
+
+def _record_stint(entry: str, out: Path, start_step: int, wall_s: float, threads: int, device: str, suite,
+                  samples, per_task) -> None:
+    """Write this training stint (and the entry's data and schedule) into the zoo card."""
+    import sys
+
+    from lexibench import zoo
+
+    from .training import read_meta
+
+    meta = read_meta(out)
+    t = meta["train"]
+    argv = ["lexibench", *sys.argv[1:]] if sys.argv and sys.argv[0].endswith("lexibench") else None
+    zoo.record_training_stint(
+        entry, kind="policy", backbone=meta["backbone"], suite=suite.name,
+        data={"suite": suite.name, "tasks": list(samples.tasks), "demos_per_task": t.get("demos_per_task"),
+              "per_task": per_task, "samples": int(t["samples"]),
+              "regenerate": f"lexibench demos collect --suite {suite.name} --per-task "
+                            f"{per_task or t.get('demos_per_task') or 20} --workers 2 --out DEMOS"},
+        schedule={"steps_planned": t.get("steps_budget"), "steps_done": int(t["step"]),
+                  "batch_size": t["batch_size"], "lr": t["lr"], "weight_decay": t["weight_decay"],
+                  "warmup_steps": t["warmup_steps"], "decay": "cosine to 10% over steps_planned",
+                  "seed": t["seed"], "augment": t["augment"]},
+        stint={"start_step": int(start_step), "end_step": int(t["step"]), "wall_s": round(wall_s, 1),
+               "device": device, "threads": int(threads),
+               "command": " ".join(argv) if argv else None},
+        finished=bool(t.get("finished")), config=meta.get("config"))
 
 
 def attach(cli) -> None:

@@ -5,6 +5,7 @@ Factories import their modules when called, so loading the plugin imports no tor
 
 from __future__ import annotations
 
+from lexibench.errors import LexibenchError
 from lexibench.hookspecs import hookimpl
 
 
@@ -42,3 +43,30 @@ def register_commands(cli):
     from .bridgevla_pretrain import attach as attach_heatmap_pretraining  # BridgeVLA: `train heatmaps`
 
     attach_heatmap_pretraining(cli)
+
+
+@hookimpl
+def prepare_arms(arms, suite, profile, progress):
+    """Announce, in one line each, the model-zoo entries the run's trainable arms will load
+    (an arm without a ``checkpoint`` option and no checkpoint of the user's own for its suite)."""
+    from .registry import descriptions
+
+    trainable = set(descriptions())
+    for arm in arms:
+        if arm.backbone not in trainable:
+            continue
+        opts = arm.backbone_options
+        if opts.get("checkpoint") and not str(opts["checkpoint"]).startswith("zoo:"):
+            continue
+        from lexibench import zoo
+
+        from .policy import resolve_checkpoint
+
+        try:
+            path, source = resolve_checkpoint(arm.backbone, opts.get("checkpoint"), str(opts.get("suite", "seen")),
+                                              bool(opts.get("subtask_codes", False)))
+        except LexibenchError:  # the factory reports it in its own words
+            continue
+        if source == "zoo":
+            progress(f"{arm.name}: using {zoo.summary(zoo.load_card(path))}")
+    return None

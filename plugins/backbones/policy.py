@@ -159,10 +159,9 @@ def policies_dir(name: str) -> Path:
     return artifacts_root() / "policies" / name
 
 
-def default_checkpoint(name: str, suite: str, subtask_codes: bool = False) -> Path:
-    """The newest finished checkpoint of ``name`` trained on ``suite`` (base arm unless
-    ``subtask_codes``; an unfinished one only when none finished); LexibenchError with the
-    train command when there is none."""
+def trained_checkpoint(name: str, suite: str, subtask_codes: bool = False) -> Path | None:
+    """The newest finished checkpoint of ``name`` that ``train policy`` wrote for ``suite``
+    (base arm unless ``subtask_codes``; an unfinished one only when none finished), or None."""
     from .training import read_meta
 
     root = policies_dir(name)
@@ -176,13 +175,46 @@ def default_checkpoint(name: str, suite: str, subtask_codes: bool = False) -> Pa
             continue
         finished = bool(meta.get("train", {}).get("finished"))
         found.append((finished, (d / "checkpoint.json").stat().st_mtime, d))
-    if not found:
-        flag = " --subtask-codes" if subtask_codes else ""
-        raise LexibenchError(
-            f"no trained {name} checkpoint for suite {suite!r} under {root}; train one with "
-            f"`lexibench train policy --backbone {name} --suite {suite} --demos DIR --minutes 15{flag}` "
-            f"or pass --backbone-option checkpoint=PATH")
-    return max(found)[2]  # finished runs first, then the newest
+    return max(found)[2] if found else None  # finished runs first, then the newest
+
+
+def zoo_checkpoint(name: str, suite: str, subtask_codes: bool = False) -> tuple[Path, dict] | None:
+    """The model-zoo entry (folder, card) of backbone ``name`` trained on ``suite``, or None."""
+    from lexibench import zoo
+
+    return zoo.find("policy", backbone=name, suite=suite, subtask_codes=bool(subtask_codes))
+
+
+def resolve_checkpoint(name: str, checkpoint: str | Path | None, suite: str, subtask_codes: bool = False
+                       ) -> tuple[Path, str]:
+    """(folder, source) of the checkpoint a backbone loads: an explicit ``checkpoint`` (a
+    folder, or ``zoo:NAME``) wins; else the user's own newest training for the suite; else the
+    zoo entry for (backbone, suite); else LexibenchError naming the train command."""
+    from lexibench import zoo
+
+    if checkpoint:
+        text = str(checkpoint)
+        if text.startswith("zoo:"):
+            d = zoo.entry_dir(text[4:])
+            zoo.load_card(d)  # a missing or damaged entry is one line
+            return d, "zoo"
+        return Path(text), "explicit"
+    own = trained_checkpoint(name, suite, subtask_codes)
+    if own is not None:
+        return own, "trained"
+    entry = zoo_checkpoint(name, suite, subtask_codes)
+    if entry is not None:
+        return entry[0], "zoo"
+    flag = " --subtask-codes" if subtask_codes else ""
+    raise LexibenchError(
+        f"no trained {name} checkpoint for suite {suite!r} under {policies_dir(name)} and no zoo entry; train one "
+        f"with `lexibench train policy --backbone {name} --suite {suite} --demos DIR --minutes 15{flag}` "
+        f"or pass --backbone-option checkpoint=PATH")
+
+
+def default_checkpoint(name: str, suite: str, subtask_codes: bool = False) -> Path:
+    """The checkpoint ``lexibench run --backbone NAME`` loads without a ``checkpoint`` option."""
+    return resolve_checkpoint(name, None, suite, subtask_codes)[0]
 
 
 def make_factory(name: str):
@@ -192,7 +224,7 @@ def make_factory(name: str):
                 threads: int = 1, check_cameras: bool = True) -> BackbonePolicy:
         from .training import load_checkpoint
 
-        path = Path(checkpoint) if checkpoint else default_checkpoint(name, str(suite), bool(subtask_codes))
+        path, _ = resolve_checkpoint(name, checkpoint, str(suite), bool(subtask_codes))
         model, meta = load_checkpoint(path)
         if meta["backbone"] != name:
             raise LexibenchError(f"checkpoint {path} holds a {meta['backbone']!r} backbone, not {name!r}")

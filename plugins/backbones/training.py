@@ -3,7 +3,9 @@
 Checkpoint directory (written atomically, file by file, ``checkpoint.json`` last):
 
 - ``model.safetensors``: the weights;
-- ``optimizer.safetensors``: AdamW's moment tensors (exact resume);
+- ``optimizer.safetensors``: AdamW's moment tensors and the torch random-number state
+  (``rng.torch``: the stage-2 noise of the RVT-2 family draws from it), so a resumed run
+  continues bit for bit;
 - ``checkpoint.json``: ``format``, ``backbone``, ``config``, ``injector`` (or null), ``train``
   (seed, batch size, learning rate, step reached, step/time budget, elapsed seconds,
   sample count, demos per task, suite, training-set key, whether subtask codes were used)
@@ -18,8 +20,10 @@ order with the same augmentations.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
+import signal
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -52,6 +56,21 @@ class TrainOptions:
     augment: bool = True
     save_every: int = 250
     threads: int = 1
+    device: str = "cpu"
+
+
+def resolve_device(device: str) -> str:
+    """``auto`` -> ``cuda`` when torch sees a GPU, else ``cpu``; ``cuda`` without one is an error."""
+    import torch
+
+    device = str(device or "cpu").lower()
+    if device not in ("auto", "cpu", "cuda"):
+        raise LexibenchError(f"--device must be auto, cpu or cuda, not {device!r}")
+    if device == "auto":
+        return "cuda" if torch.cuda.is_available() else "cpu"
+    if device == "cuda" and not torch.cuda.is_available():
+        raise LexibenchError("--device cuda: torch sees no CUDA device here (use --device auto or cpu)")
+    return device
 
 
 def lr_at(step: int, opts: TrainOptions, elapsed_s: float = 0.0) -> float:
@@ -80,12 +99,17 @@ def batch_indices(num_samples: int, batch_size: int, seed: int, step: int) -> np
 
 
 # -- checkpoints -----------------------------------------------------------------------
-def save_checkpoint(out_dir: Path, model: Any, optimizer: Any, meta: Mapping[str, Any]) -> None:
-    """Write the three checkpoint files (each atomically; the JSON last marks completion)."""
+RNG_KEY = "rng.torch"
+
+
+def save_checkpoint(out_dir: Path, model: Any, optimizer: Any, meta: Mapping[str, Any],
+                    rng_state: Any = None) -> None:
+    """Write the three checkpoint files (each atomically; the JSON last marks completion).
+    ``rng_state``: the torch CPU generator's state (``torch.get_rng_state()``) to resume from."""
     from safetensors.torch import save as st_save
 
     out_dir.mkdir(parents=True, exist_ok=True)
-    state = {k: v.detach().contiguous().clone() for k, v in model.state_dict().items()}
+    state = {k: v.detach().cpu().contiguous().clone() for k, v in model.state_dict().items()}
     atomic.write_bytes(out_dir / "model.safetensors", st_save(state))
     opt_tensors, opt_scalars = {}, {}
     if optimizer is not None:
@@ -93,9 +117,11 @@ def save_checkpoint(out_dir: Path, model: Any, optimizer: Any, meta: Mapping[str
         for pid, st in sd["state"].items():
             for k, v in st.items():
                 if hasattr(v, "detach"):
-                    opt_tensors[f"{pid}.{k}"] = v.detach().contiguous().clone()
+                    opt_tensors[f"{pid}.{k}"] = v.detach().cpu().contiguous().clone()
                 else:
                     opt_scalars[f"{pid}.{k}"] = float(v)
+    if rng_state is not None:
+        opt_tensors[RNG_KEY] = rng_state.detach().cpu().contiguous().clone()
     atomic.write_bytes(out_dir / "optimizer.safetensors", st_save(opt_tensors))
     body = {**meta, "format": CHECKPOINT_FORMAT, "optimizer_scalars": opt_scalars}
     atomic.write_bytes(out_dir / "checkpoint.json", json.dumps(body, indent=2).encode())
@@ -126,8 +152,10 @@ def build_model(name: str, config: Mapping[str, Any] | Any, injector: Mapping[st
     return cls(cfg, inj)
 
 
-def load_checkpoint(ckpt_dir: str | Path, optimizer: Any = None, model: Any = None):
-    """``(model, meta)`` from a checkpoint directory; corrupt or missing -> LexibenchError."""
+def load_checkpoint(ckpt_dir: str | Path, optimizer: Any = None, model: Any = None, restore_rng: bool = False):
+    """``(model, meta)`` from a checkpoint directory; corrupt or missing -> LexibenchError.
+    With ``optimizer`` its state is restored too, and with ``restore_rng`` the torch CPU
+    generator continues from the saved state (exact resume)."""
     from safetensors import SafetensorError
     from safetensors.torch import load_file
 
@@ -140,6 +168,11 @@ def load_checkpoint(ckpt_dir: str | Path, optimizer: Any = None, model: Any = No
         model.load_state_dict(state, strict=True)
         if optimizer is not None:
             tensors = load_file(str(d / "optimizer.safetensors"))
+            rng = tensors.pop(RNG_KEY, None)
+            if restore_rng and rng is not None:
+                import torch
+
+                torch.set_rng_state(rng)
             sd = optimizer.state_dict()
             new_state: dict[int, dict[str, Any]] = {}
             for key, v in tensors.items():
@@ -163,17 +196,21 @@ def load_checkpoint(ckpt_dir: str | Path, optimizer: Any = None, model: Any = No
 def train(name: str, samples: SampleSet, config: Any, out_dir: str | Path, options: TrainOptions,
           injector: InjectorConfig | None = None, conditioning: Conditioning | None = None,
           lang: np.ndarray | None = None, resume: bool = False, extra_meta: Mapping[str, Any] | None = None,
-          progress: bool = True, log: Callable[[str], None] = print, stop_after: int | None = None) -> dict[str, Any]:
+          progress: bool = True, log: Callable[[str], None] = print, stop_after: int | None = None,
+          stop_after_minutes: float | None = None) -> dict[str, Any]:
     """Train backbone ``name`` on ``samples`` into ``out_dir``; returns the final meta.
 
     ``lang`` is the (n_instructions, 384) embedding table of ``samples.instructions``.
     With ``resume`` an existing checkpoint in ``out_dir`` is continued (its config wins).
-    ``stop_after`` ends this session after that many steps (an unfinished checkpoint that
-    ``resume`` continues as if never stopped).
+    ``stop_after`` ends this stint after that many steps, ``stop_after_minutes`` after that
+    much wall-clock time (SIGTERM and Ctrl-C likewise): each leaves an unfinished checkpoint
+    that ``resume`` continues as if never stopped (the schedule follows the step alone).
+    ``options.device``: ``cpu``, ``cuda`` (bf16 autocast) or ``auto``.
     """
     import torch
 
     torch.set_num_threads(max(1, int(options.threads)))
+    device = resolve_device(options.device)
     out = Path(out_dir)
     if options.steps is None and options.minutes is None:
         raise LexibenchError("give a training budget: --steps N or --minutes M")
@@ -186,7 +223,7 @@ def train(name: str, samples: SampleSet, config: Any, out_dir: str | Path, optio
     optim = torch.optim.AdamW(model.parameters(), lr=options.lr, weight_decay=options.weight_decay)
     step, elapsed = 0, 0.0
     if resume and (out / "checkpoint.json").exists():
-        model, meta = load_checkpoint(out, optimizer=optim, model=model)
+        model, meta = load_checkpoint(out, optimizer=optim, model=model, restore_rng=True)
         step = int(meta["train"]["step"])
         elapsed = float(meta["train"].get("elapsed_s", 0.0))
         log(f"resuming {out} at step {step} ({elapsed:.0f} s trained)")
@@ -212,16 +249,29 @@ def train(name: str, samples: SampleSet, config: Any, out_dir: str | Path, optio
         }}
 
     first_step = step
+    t_start = time.monotonic()
 
     def done() -> bool:
         if stop_after is not None and step - first_step >= stop_after:
+            return True
+        if stop_after_minutes is not None and time.monotonic() - t_start >= 60.0 * stop_after_minutes:
             return True
         if options.steps is not None and step >= options.steps:
             return True
         return options.minutes is not None and elapsed >= 60.0 * options.minutes
 
     last: dict[str, float] = {}
+    if device != "cpu":
+        model.to(device)
+        _optimizer_to(optim, device)
     model.train()
+    autocast = (torch.autocast("cuda", dtype=torch.bfloat16) if device == "cuda"
+                else contextlib.nullcontext())
+
+    def rng_state():
+        return torch.get_rng_state()
+
+    previous = _stop_on_sigterm()
     bar = None
     if progress:
         from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
@@ -237,10 +287,13 @@ def train(name: str, samples: SampleSet, config: Any, out_dir: str | Path, optio
             idx = batch_indices(len(samples), options.batch_size, options.seed, step)
             rng = np.random.default_rng([options.seed, 1, step]) if options.augment else None
             batch = make_batch(samples, idx, model.config, lang, rng, conditioning, history)
+            if device != "cpu":
+                batch = _to_device(batch, device)
             for g in optim.param_groups:
                 g["lr"] = lr_at(step, options, elapsed)
-            out_t = model(batch)
-            loss, metrics = model.compute_loss(batch, out_t)
+            with autocast:
+                out_t = model(batch)
+                loss, metrics = model.compute_loss(batch, out_t)
             optim.zero_grad(set_to_none=True)
             loss.backward()
             torch.nn.utils.clip_grad_norm_(model.parameters(), 5.0)
@@ -254,18 +307,53 @@ def train(name: str, samples: SampleSet, config: Any, out_dir: str | Path, optio
                 bar.update(tid, completed=step if options.steps else min(elapsed, options.minutes * 60),
                            info=" ".join(f"{k}={v:.3f}" for k, v in last.items()))
             if options.save_every and step % options.save_every == 0:
-                save_checkpoint(out, model, optim, meta_now(False))
+                save_checkpoint(out, model, optim, meta_now(False), rng_state())
                 t_last = time.perf_counter()  # checkpoint writes do not eat the budget
     except KeyboardInterrupt:
-        save_checkpoint(out, model, optim, meta_now(False))
+        save_checkpoint(out, model, optim, meta_now(False), rng_state())
         if bar is not None:
             bar.stop()
         raise LexibenchError(f"training interrupted at step {step}; checkpoint saved to {out} (resume with --resume)")
     finally:
         if bar is not None:
             bar.stop()
+        _restore_sigterm(previous)
     finished = (options.steps is not None and step >= options.steps) or (
         options.minutes is not None and elapsed >= 60.0 * options.minutes)
     meta = meta_now(finished)
-    save_checkpoint(out, model, optim, meta)
+    save_checkpoint(out, model, optim, meta, rng_state())
+    if not finished:
+        log(f"stopped at step {step}; continue with --resume")
     return meta
+
+
+def _to_device(batch: Mapping[str, Any], device: str) -> dict[str, Any]:
+    return {k: (v.to(device, non_blocking=True) if hasattr(v, "to") and hasattr(v, "device") else v)
+            for k, v in batch.items()}
+
+
+def _optimizer_to(optimizer: Any, device: str) -> None:
+    """Move a (resumed) optimizer's moment tensors to ``device`` (``step`` stays on the CPU)."""
+    for st in optimizer.state.values():
+        for k, v in st.items():
+            if hasattr(v, "to") and k != "step":
+                st[k] = v.to(device)
+
+
+def _stop_on_sigterm():
+    """SIGTERM becomes a KeyboardInterrupt (checkpoint saved) while the loop runs; returns the
+    previous handler (None off the main thread, where signals cannot be set)."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return None
+
+    def handler(signum, frame):
+        raise KeyboardInterrupt
+
+    return signal.signal(signal.SIGTERM, handler)
+
+
+def _restore_sigterm(previous) -> None:
+    if previous is not None:
+        signal.signal(signal.SIGTERM, previous)

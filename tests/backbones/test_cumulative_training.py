@@ -1,0 +1,90 @@
+"""Cumulative training: one schedule over the planned steps, resumed bit for bit across stints."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+import torch
+
+from lexibench.errors import LexibenchError
+from lexibench_plugins.backbones.training import TrainOptions, load_checkpoint, resolve_device, train
+
+
+def _tiny_bridgevla():
+    from lexibench_plugins.backbones.bridgevla_net import BridgeVLAConfig
+
+    return BridgeVLAConfig(image_size=16, image_encoder="random", dim=32, depth=1, heads=2, max_text_tokens=8,
+                           num_points=256)
+
+
+def _weights(path):
+    model, meta = load_checkpoint(path)
+    return model.state_dict(), meta
+
+
+def test_n_steps_equal_two_resumed_halves_bit_for_bit(tmp_path, synthetic, lang_table):
+    # bridgevla draws its stage-2 noise from torch's generator: the checkpoint carries its state
+    cfg = _tiny_bridgevla()
+    opts = dict(steps=6, batch_size=4, save_every=0, warmup_steps=2, lr=1e-3)
+    quiet = dict(lang=lang_table, progress=False, log=lambda s: None)
+    train("bridgevla", synthetic, cfg, tmp_path / "one", TrainOptions(**opts), **quiet)
+    train("bridgevla", synthetic, cfg, tmp_path / "two", TrainOptions(**opts), stop_after=3, **quiet)
+    torch.manual_seed(12345)  # whatever ran in between must not matter
+    torch.rand(7)
+    train("bridgevla", synthetic, cfg, tmp_path / "two", TrainOptions(**opts), resume=True, **quiet)
+    a, meta_a = _weights(tmp_path / "one")
+    b, meta_b = _weights(tmp_path / "two")
+    assert meta_b["train"]["step"] == 6 and meta_b["train"]["finished"]
+    assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
+
+
+def test_resume_without_the_rng_state_would_differ(tmp_path, synthetic, lang_table):
+    # the test above can fail: dropping the saved generator state changes the weights
+    from safetensors.torch import load_file, save_file
+
+    from lexibench_plugins.backbones.training import RNG_KEY
+
+    cfg = _tiny_bridgevla()
+    opts = dict(steps=6, batch_size=4, save_every=0, warmup_steps=2, lr=1e-3)
+    quiet = dict(lang=lang_table, progress=False, log=lambda s: None)
+    train("bridgevla", synthetic, cfg, tmp_path / "one", TrainOptions(**opts), **quiet)
+    train("bridgevla", synthetic, cfg, tmp_path / "two", TrainOptions(**opts), stop_after=3, **quiet)
+    f = tmp_path / "two" / "optimizer.safetensors"
+    tensors = load_file(str(f))
+    assert RNG_KEY in tensors
+    del tensors[RNG_KEY]
+    save_file(tensors, str(f))
+    torch.manual_seed(999)
+    train("bridgevla", synthetic, cfg, tmp_path / "two", TrainOptions(**opts), resume=True, **quiet)
+    a, _ = _weights(tmp_path / "one")
+    b, _ = _weights(tmp_path / "two")
+    assert not all(torch.equal(a[k], b[k]) for k in a)
+
+
+def test_stop_after_minutes_saves_an_unfinished_checkpoint(tmp_path, tiny_rvt_config, synthetic, lang_table):
+    meta = train("rvt", synthetic, tiny_rvt_config, tmp_path / "c", TrainOptions(steps=10_000, batch_size=4, save_every=0),
+                 lang=lang_table, progress=False, log=lambda s: None, stop_after_minutes=0.0001)
+    assert 1 <= meta["train"]["step"] < 10_000 and not meta["train"]["finished"]
+    saved = json.loads((tmp_path / "c" / "checkpoint.json").read_text())
+    assert saved["train"]["step"] == meta["train"]["step"] and saved["train"]["steps_budget"] == 10_000
+
+
+def test_device_choice():
+    assert resolve_device("cpu") == "cpu"
+    assert resolve_device("auto") == ("cuda" if torch.cuda.is_available() else "cpu")
+    with pytest.raises(LexibenchError, match="auto, cpu or cuda"):
+        resolve_device("tpu")
+    if not torch.cuda.is_available():
+        with pytest.raises(LexibenchError, match="no CUDA"):
+            resolve_device("cuda")
+
+
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="needs CUDA")
+def test_cuda_training_step_runs_and_saves_cpu_tensors(tmp_path, synthetic, lang_table):
+    meta = train("bridgevla", synthetic, _tiny_bridgevla(), tmp_path / "g",
+                 TrainOptions(steps=2, batch_size=4, save_every=0, device="cuda"),
+                 lang=lang_table, progress=False, log=lambda s: None)
+    assert meta["train"]["step"] == 2
+    model, _ = load_checkpoint(tmp_path / "g")
+    assert all(p.device.type == "cpu" for p in model.parameters())

@@ -1,0 +1,104 @@
+"""The model zoo: card schema, lookup order, the zoo commands."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import pytest
+import yaml
+
+from lexibench import zoo
+from lexibench.errors import LexibenchError
+
+
+def _stint(name="bridgevla-seen", backbone="bridgevla", start=0, end=100, finished=False):
+    return zoo.record_training_stint(
+        name, kind="policy", backbone=backbone, suite="seen",
+        data={"suite": "seen", "tasks": ["a", "b"], "demos_per_task": 20,
+              "regenerate": "lexibench demos collect --suite seen --per-task 20 --workers 2 --out DEMOS"},
+        schedule={"steps_planned": 1000, "steps_done": end, "batch_size": 16},
+        stint={"start_step": start, "end_step": end, "wall_s": 12.5, "device": "cpu", "threads": 1,
+               "command": "lexibench train policy --backbone bridgevla --zoo bridgevla-seen --steps 1000"},
+        finished=finished)
+
+
+def test_stints_accumulate_in_a_valid_card():
+    _stint(end=100)
+    card = _stint(start=100, end=250)
+    assert [(s["start_step"], s["end_step"]) for s in card["training"]["stints"]] == [(0, 100), (100, 250)]
+    assert card["training"]["schedule"]["steps_done"] == 250 and card["status"] == "training"
+    assert "CPU cores" in card["training"]["stints"][0]["machine"]
+    assert zoo.load_card("bridgevla-seen") == card
+    assert zoo.find("policy", backbone="bridgevla", suite="seen")[1]["name"] == "bridgevla-seen"
+    assert zoo.find("policy", backbone="bridgevla", suite="unseen") is None
+    assert zoo.find("policy", backbone="bridgevla", suite="seen", subtask_codes=True) is None
+    assert "250/1,000 steps" in zoo.summary(card) and "not evaluated" in zoo.summary(card)
+
+
+@pytest.mark.parametrize("damage,match", [
+    (lambda c: c.pop("training"), "training"),
+    (lambda c: c.update(status="done"), "status"),
+    (lambda c: c["training"]["stints"][0].update(end_step=-1), "stints/0/end_step"),
+    (lambda c: c.update(name="Other Name"), "name"),
+])
+def test_invalid_cards_are_one_line_errors(damage, match):
+    _stint()
+    path = zoo.entry_dir("bridgevla-seen") / zoo.CARD
+    card = yaml.safe_load(path.read_text())
+    damage(card)
+    path.write_text(yaml.safe_dump(card))
+    with pytest.raises(LexibenchError, match=match) as exc:
+        zoo.load_card("bridgevla-seen")
+    assert "\n" not in str(exc.value)
+    assert zoo.find("policy", backbone="bridgevla") is None  # a damaged entry is never loaded
+
+
+def test_bad_entry_names():
+    for bad in ("../x", "A", "", "a/b"):
+        with pytest.raises(LexibenchError, match="zoo entry name"):
+            zoo.entry_dir(bad)
+
+
+def test_checkpoint_resolution_order(tmp_path, monkeypatch, tiny_rvt_config, synthetic, lang_table):
+    from lexibench_plugins.backbones.policy import resolve_checkpoint
+    from lexibench_plugins.backbones.training import TrainOptions, train
+
+    monkeypatch.setenv("LEXIBENCH_ARTIFACTS", str(tmp_path / "art"))
+    quiet = dict(lang=lang_table, progress=False, log=lambda s: None)
+    with pytest.raises(LexibenchError, match="no zoo entry"):
+        resolve_checkpoint("rvt", None, "seen")
+    entry = zoo.entry_dir("rvt-seen")
+    train("rvt", synthetic, tiny_rvt_config, entry, TrainOptions(steps=1, batch_size=4, save_every=0), **quiet)
+    _stint("rvt-seen", "rvt", end=1)
+    assert resolve_checkpoint("rvt", None, "seen") == (entry, "zoo")
+    assert resolve_checkpoint("rvt", "zoo:rvt-seen", "seen") == (entry, "zoo")
+    own = tmp_path / "art" / "policies" / "rvt" / "seen-abc"
+    train("rvt", synthetic, tiny_rvt_config, own, TrainOptions(steps=1, batch_size=4, save_every=0), **quiet)
+    assert resolve_checkpoint("rvt", None, "seen") == (own, "trained")
+    assert resolve_checkpoint("rvt", str(tmp_path / "x"), "seen") == (tmp_path / "x", "explicit")
+    with pytest.raises(LexibenchError, match="no zoo entry 'nope'"):
+        resolve_checkpoint("rvt", "zoo:nope", "seen")
+
+
+def _cli(*args, env=None):
+    return subprocess.run([sys.executable, "-m", "lexibench", *args], capture_output=True, text=True,
+                          env={**os.environ, **(env or {})}, timeout=120)
+
+
+def test_zoo_commands():
+    empty = _cli("zoo", "list")
+    assert empty.returncode == 0 and "no zoo entries" in empty.stdout
+    _stint()
+    listed = _cli("zoo", "list")
+    assert listed.returncode == 0, listed.stderr
+    assert "bridgevla-seen" in listed.stdout and "100/1,000" in listed.stdout
+    shown = _cli("zoo", "show", "bridgevla-seen")
+    assert shown.returncode == 0 and yaml.safe_load(shown.stdout)["name"] == "bridgevla-seen"
+    missing = _cli("zoo", "show", "nope")
+    assert missing.returncode == 2 and missing.stderr.count("\n") == 1 and "no zoo entry" in missing.stderr
+    assert _cli("zoo", "validate").returncode == 0
+    (zoo.entry_dir("bridgevla-seen") / zoo.CARD).write_text("format: [")
+    bad = _cli("zoo", "validate")
+    assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "unreadable zoo card" in bad.stderr
