@@ -426,3 +426,37 @@ def test_a_checkpoint_from_before_an_option_loads_with_the_behaviour_it_was_trai
     config = load_checkpoint(old)[0].config
     for key, value in OPTIONS_BEFORE.items():
         assert read_meta(old)["config"][key] == value and getattr(config, key) == value, key
+
+
+class _Planted:
+    """A pickle that, when loaded, creates a file: what a crafted optimizer.pt could do."""
+
+    target = ""
+
+    def __reduce__(self):
+        import os
+
+        return (os.mkdir, (self.target,))
+
+
+def test_a_crafted_optimizer_pickle_does_not_run(trained, tmp_path):
+    import shutil
+
+    from lexibench_plugins.lexicon.vqaa.checkpoint import OPTIM, load_training_state
+
+    src, _ = trained
+    ckpt = tmp_path / "ckpt"
+    shutil.copytree(src, ckpt)
+    # the real training state loads (tensors and plain containers)
+    state = load_training_state(ckpt)
+    assert {"optimizer", "scheduler", "torch_rng"} <= set(state)
+    planted = _Planted()
+    planted.target = str(tmp_path / "pwned")
+    torch.save({"optimizer": planted}, ckpt / OPTIM)
+    with pytest.raises(LexibenchError, match="holds more than tensors"):
+        load_training_state(ckpt)
+    assert not (tmp_path / "pwned").exists()
+    with pytest.raises(LexibenchError, match="holds more than tensors"):
+        train_codebook(None, _dataset(), ckpt, steps=90, show_progress=False,
+                       resume=True, dataset_ref={"kind": "synthetic"}, normalization={"kind": "synthetic"})
+    assert not (tmp_path / "pwned").exists()

@@ -6,7 +6,8 @@
     format tag, the full config, the training step, the normalization statistics (or their
     reference) the weights expect, the dataset it was trained on, and the loss history
 ``optimizer.pt``
-    optimizer, learning-rate schedule and RNG states (only for ``--resume``)
+    optimizer, learning-rate schedule and RNG states (only for ``--resume``), read with
+    ``torch.load(weights_only=True)``: tensors and plain containers only, no code runs
 
 Any missing or unreadable part raises one :class:`~lexibench.errors.LexibenchError` line.
 """
@@ -109,7 +110,8 @@ def load_training_state(path: str | Path) -> dict[str, Any]:
     f = checkpoint_dir(path) / OPTIM
     if not f.exists():
         raise LexibenchError(f"cannot resume from {f.parent}: {OPTIM} is missing")
-    try:
-        return torch.load(f, map_location="cpu", weights_only=False)
-    except Exception as exc:  # pickle/zip errors of a truncated file
-        raise LexibenchError(f"cannot resume from {f.parent}: {OPTIM} is corrupt ({type(exc).__name__})") from None
+    try:  # weights_only: tensors, numbers, strings and containers; a pickled object never runs
+        return torch.load(f, map_location="cpu", weights_only=True)
+    except Exception as exc:  # pickle/zip errors of a truncated file, or a forbidden global
+        raise LexibenchError(f"cannot resume from {f.parent}: {OPTIM} is corrupt or holds more than tensors "
+                             f"({type(exc).__name__})") from None
