@@ -81,6 +81,15 @@ def _prepare_arms(arms, suite, profile: str | None, quiet: bool) -> dict[str, An
     return plan
 
 
+def _workers(ctx, param, value):
+    from .executors import parse_workers
+
+    try:
+        return parse_workers(value)
+    except LexibenchError as exc:
+        raise click.BadParameter(str(exc).replace("--workers must be", "expected")) from None
+
+
 def _tasks(ctx, param, value: str | None):
     if value is None:
         return None
@@ -139,7 +148,9 @@ def _run_common(f):
         click.option("--seeds", callback=_seeds, help="Comma-separated seeds (default: the suite's, 0,1,2)."),
         click.option("--episodes", type=click.IntRange(min=1), help="Episodes per task and seed (default: the suite's, 25)."),
         click.option("--tasks", "task_names", callback=_tasks, help="Comma-separated subset of the suite's tasks."),
-        click.option("--workers", type=click.IntRange(min=1), default=1, show_default=True, help="Worker processes."),
+        click.option("--workers", callback=_workers, default="auto", show_default=True, metavar="N|auto",
+                     help="Worker processes; auto: the machine's cores, capped by memory at 2 GiB each "
+                          "($LEXIBENCH_WORKERS overrides auto)."),
         click.option("--executor", "executor_kind", type=click.Choice(["local", "ray"]), default="local",
                      show_default=True, help="local: serial or a process pool; ray: Ray actors."),
         click.option("--address", help="Ray cluster address (default: a private local cluster on loopback)."),
@@ -497,7 +508,7 @@ def zoo_record(name, runs, step, note):
         step = int(card["training"]["schedule"]["steps_done"])
     commands = []
     for r in runs:
-        m = load_manifest(Path(r) / "manifest.json")
+        m = load_manifest(r)
         if m.get("completed", 0) < m.get("planned", 0):
             raise LexibenchError(f"run {r} is incomplete ({m.get('completed')}/{m.get('planned')} episodes): "
                                  "finish it with --resume first")

@@ -333,6 +333,51 @@ class ProcessPoolExecutor(Executor):
         self.idle.clear()
 
 
+#: Memory budgeted per episode worker (a simulator, its renderer and a policy; measured
+#: resident sizes of a ManiSkill worker with a trained backbone are 1.2-1.8 GiB).
+WORKER_MEMORY_GIB = 2.0
+
+
+def auto_workers() -> int:
+    """Worker processes this machine can run: its usable cores, capped by the available
+    memory at :data:`WORKER_MEMORY_GIB` each (``$LEXIBENCH_WORKERS`` overrides)."""
+    import os
+
+    env = os.environ.get("LEXIBENCH_WORKERS", "auto").strip().lower()
+    if env != "auto":
+        try:
+            n = int(env)
+        except ValueError:
+            raise LexibenchError(f"LEXIBENCH_WORKERS must be a positive integer or auto, not {env!r}") from None
+        if n < 1:
+            raise LexibenchError(f"LEXIBENCH_WORKERS must be a positive integer or auto, not {env!r}")
+        return n
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        cores = os.cpu_count() or 1
+    try:
+        with open("/proc/meminfo") as f:
+            avail_kib = next(int(line.split()[1]) for line in f if line.startswith("MemAvailable:"))
+        by_memory = int(avail_kib / 2**20 // WORKER_MEMORY_GIB)
+    except (OSError, StopIteration, ValueError):
+        by_memory = cores
+    return max(1, min(cores, by_memory))
+
+
+def parse_workers(value: str | int | None) -> int:
+    """``--workers``: a positive integer, or ``auto`` (:func:`auto_workers`)."""
+    if value is None or str(value).strip().lower() == "auto":
+        return auto_workers()
+    try:
+        n = int(value)
+    except (TypeError, ValueError):
+        raise LexibenchError(f"--workers must be a positive integer or auto, not {value!r}") from None
+    if n < 1:
+        raise LexibenchError(f"--workers must be a positive integer or auto, not {value!r}")
+    return n
+
+
 def make_executor(workers: int, kind: str = "local", address: str | None = None, num_cpus: float = 1.0,
                   num_gpus: float = 0.0) -> Executor:
     """``local``: serial for one worker, a process pool otherwise; ``ray``: Ray actors."""

@@ -60,3 +60,9 @@ def _private_zoo(request, tmp_path_factory, monkeypatch):
     """Tests see an empty model zoo unless marked ``real_zoo`` (the repository's zoo/)."""
     if "real_zoo" not in request.keywords:
         monkeypatch.setenv("LEXIBENCH_ZOO", str(tmp_path_factory.mktemp("zoo")))
+
+
+@pytest.fixture(autouse=True)
+def _serial_by_default(monkeypatch):
+    """``--workers auto`` resolves to one worker in tests unless a test sets LEXIBENCH_WORKERS."""
+    monkeypatch.setenv("LEXIBENCH_WORKERS", "1")

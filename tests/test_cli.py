@@ -6,6 +6,8 @@ import json
 
 import pytest
 
+from lexibench.errors import LexibenchError
+
 from .helpers import lexibench, write_suite
 
 
@@ -113,3 +115,22 @@ def test_a_worker_that_cannot_be_built_leaves_no_run_behind(suite, tmp_path, wor
                   "--workers", workers, "--out", str(out), env=suite)
     _one_line_error(r, "rejected its options ['wings']")
     assert not out.exists()
+
+
+def test_workers_auto_follows_cores_and_memory(monkeypatch):
+    import os
+
+    from lexibench.executors import auto_workers, parse_workers
+
+    monkeypatch.setenv("LEXIBENCH_WORKERS", "auto")
+    n = auto_workers()
+    assert 1 <= n <= len(os.sched_getaffinity(0))
+    assert parse_workers("auto") == n and parse_workers(None) == n and parse_workers("3") == 3
+    monkeypatch.setenv("LEXIBENCH_WORKERS", "5")
+    assert parse_workers("auto") == 5
+    for bad in ("0", "-2", "many"):
+        with pytest.raises(LexibenchError, match="positive integer or auto"):
+            parse_workers(bad)
+    monkeypatch.setenv("LEXIBENCH_WORKERS", "x")
+    with pytest.raises(LexibenchError, match="LEXIBENCH_WORKERS"):
+        auto_workers()

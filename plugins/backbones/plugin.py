@@ -47,8 +47,9 @@ def register_commands(cli):
 
 @hookimpl
 def prepare_arms(arms, suite, profile, progress):
-    """Announce, in one line each, the model-zoo entries the run's trainable arms will load
-    (an arm without a ``checkpoint`` option and no checkpoint of the user's own for its suite)."""
+    """Point the run's trainable arms that have no ``checkpoint`` option and no checkpoint of
+    the user's own for their suite at their model-zoo entry (``checkpoint=zoo:NAME``, so the
+    manifest names it), announcing each in one line with the card's measured numbers."""
     from .registry import descriptions
 
     trainable = set(descriptions())
@@ -68,5 +69,6 @@ def prepare_arms(arms, suite, profile, progress):
         except LexibenchError:  # the factory reports it in its own words
             continue
         if source == "zoo":
+            opts["checkpoint"] = f"zoo:{path.name}"
             progress(f"{arm.name}: using {zoo.summary(zoo.load_card(path))}")
     return None
