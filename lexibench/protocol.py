@@ -64,8 +64,10 @@ class ArmConfig:
     planner_options: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain data for the manifest."""
-        return asdict(self)
+        """Plain data for the manifest, credentials redacted (:mod:`lexibench.redact`)."""
+        from .redact import redact
+
+        return redact(asdict(self))
 
 
 @dataclass
@@ -101,7 +103,10 @@ class RunConfig:
         return [t for t in self.suite.tasks if self.tasks is None or t.name in self.tasks]
 
     def to_dict(self) -> dict[str, Any]:
-        """The configuration as stored in the manifest; :meth:`digest` hashes exactly this."""
+        """The configuration as stored in the manifest (credentials redacted, so a key neither
+        reaches a file nor changes the run's identity); :meth:`digest` hashes exactly this."""
+        from .redact import redact
+
         return {
             "suite": self.suite.to_dict(),
             "suite_digest": self.suite.digest(),
@@ -109,7 +114,7 @@ class RunConfig:
             "episodes": self.episodes,
             "tasks": list(self.tasks) if self.tasks is not None else None,
             "simulator": self.simulator,
-            "simulator_options": self.simulator_options,
+            "simulator_options": redact(self.simulator_options),
             "arms": [a.to_dict() for a in self.arms],
         }
 
