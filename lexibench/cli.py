@@ -290,6 +290,16 @@ for _param in ablate.params:  # `ablate --backbone NAME` alone runs the 26-task 
         _param.required, _param.default, _param.show_default = False, "rlbench26", True
 
 
+def _tables(runs, baseline):
+    """The runs' tables; a line on stderr for each run holding records outside its plan."""
+    from .report import build_tables
+
+    tables = build_tables(runs, baseline)
+    for line in tables.results.warnings():
+        click.echo(line, err=True)
+    return tables
+
+
 @cli.command()
 @click.argument("runs", nargs=-1, type=click.Path())
 @click.option("--baseline", help="Compare every method against this one (default: each lexicon arm against its backbone).")
@@ -298,13 +308,13 @@ for _param in ablate.params:  # `ablate --backbone NAME` alone runs the 26-task 
 def table(runs, baseline, references, markdown):
     """Print the main table (Unseen/Seen/Overall with gains) and the per-task tables."""
     from .references import render_reference
-    from .report import build_tables, render_text
+    from .report import render_text
 
     if not runs and not references:
         raise LexibenchError("give at least one run directory or --reference NAME")
     fmt = "github" if markdown else "simple"
     if runs:
-        click.echo(render_text(build_tables(runs, baseline), fmt))
+        click.echo(render_text(_tables(runs, baseline), fmt))
     for ref in references:
         click.echo(render_reference(ref, fmt))
 
@@ -316,9 +326,9 @@ def table(runs, baseline, references, markdown):
 @click.option("--baseline", help="Compare every method against this one.")
 def export(runs, fmt, output, baseline):
     """Write the tables as Markdown, LaTeX (booktabs), CSV (per-task) or JSON."""
-    from .report import build_tables, export as do_export, write_output
+    from .report import export as do_export, write_output
 
-    write_output(do_export(build_tables(runs, baseline), fmt), output)
+    write_output(do_export(_tables(runs, baseline), fmt), output)
 
 
 @cli.command()

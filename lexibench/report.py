@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable
 
@@ -49,6 +49,13 @@ class Results:
     records: pd.DataFrame  # one row per episode: method, task, split, seed, episode, env_seed, success
     methods: list[Method]
     manifests: dict[str, dict[str, Any]]
+    #: per run id, how many records fell outside the run's plan (ignored by every statistic)
+    outside_plan: dict[str, int] = field(default_factory=dict)
+
+    def warnings(self) -> list[str]:
+        """One line per run that held records outside its plan."""
+        return [f"warning: run {run} holds {n} record(s) outside its plan (arm, task, seed or episode it did "
+                f"not plan); they are left out of every table" for run, n in self.outside_plan.items() if n]
 
     def method(self, label: str) -> Method:
         for m in self.methods:
@@ -70,25 +77,37 @@ def load_results(run_dirs: Iterable[str]) -> Results:
     for _, manifest, _ in runs:
         for arm in manifest["config"]["arms"]:
             arm_counts[arm["name"]] = arm_counts.get(arm["name"], 0) + 1
+    outside: dict[str, int] = {}
     for path, manifest, records in runs:
         run_id = manifest.get("run_id", path.name)
         manifests[run_id] = manifest
-        n_keys = len(manifest["config"]["seeds"]) * manifest["config"]["episodes"] * len(
-            [t for t in manifest["config"]["suite"]["tasks"]
-             if manifest["config"].get("tasks") is None or t["name"] in manifest["config"]["tasks"]])
-        labels = {}
-        for arm in manifest["config"]["arms"]:
+        cfg = manifest["config"]
+        tasks = [t["name"] for t in cfg["suite"]["tasks"] if cfg.get("tasks") is None or t["name"] in cfg["tasks"]]
+        task_pos = {t: i for i, t in enumerate(tasks)}
+        seed_pos = {int(s): i for i, s in enumerate(cfg["seeds"])}
+        n_keys = len(cfg["seeds"]) * cfg["episodes"] * len(tasks)
+        labels, arm_pos = {}, {}
+        for arm in cfg["arms"]:
             label = arm["name"] if arm_counts[arm["name"]] == 1 else f"{arm['name']} [{run_id}]"
             labels[arm["name"]] = label
+            arm_pos[arm["name"]] = len(methods)
             methods.append(Method(label, arm["name"], run_id, arm.get("backbone"), bool(arm.get("lexicon")), n_keys))
+        kept = []
         for r in records:
+            seed, episode = int(r["seed"]), int(r["episode"])
+            if (r["arm"] not in arm_pos or r["task"] not in task_pos or seed not in seed_pos
+                    or not 0 <= episode < int(cfg["episodes"])):
+                outside[run_id] = outside.get(run_id, 0) + 1
+                continue
+            kept.append(((arm_pos[r["arm"]], task_pos[r["task"]], seed_pos[seed], episode), r))
+        for _, r in sorted(kept, key=lambda kr: kr[0]):  # plan order, whatever order episodes finished in
             rows.append({
-                "method": labels.get(r["arm"], r["arm"]), "task": r["task"], "split": r["split"],
+                "method": labels[r["arm"]], "task": r["task"], "split": r["split"],
                 "seed": int(r["seed"]), "episode": int(r["episode"]), "env_seed": r.get("env_seed"),
                 "success": bool(r["success"]), "reason": r.get("reason"),
             })
     df = pd.DataFrame(rows, columns=_COLUMNS)
-    return Results(df, methods, manifests)
+    return Results(df, methods, manifests, outside)
 
 
 def seed_rates(df: pd.DataFrame) -> pd.DataFrame:

@@ -134,3 +134,24 @@ def test_workers_auto_follows_cores_and_memory(monkeypatch):
     monkeypatch.setenv("LEXIBENCH_WORKERS", "x")
     with pytest.raises(LexibenchError, match="LEXIBENCH_WORKERS"):
         auto_workers()
+
+
+def test_exports_follow_the_plan_not_the_records(suite, tmp_path):
+    out = tmp_path / "run"
+    r = lexibench("run", "--suite", "tiny", "--backbone", "oracle", "--out", str(out), "--quiet", env=suite)
+    assert r.returncode == 0, r.stderr
+    before = {f: lexibench("export", str(out), "--format", f, env=suite).stdout for f in ("csv", "json")}
+    records = (out / "episodes.jsonl").read_text().splitlines()
+    ghost = json.loads(records[0])
+    ghost.update(task="ghost", key="ghost/0/0", success=True)
+    beyond = json.loads(records[0])
+    beyond.update(episode=99, key=f"{beyond['task']}/{beyond['seed']}/99", success=not beyond["success"])
+    (out / "episodes.jsonl").write_text("\n".join(list(reversed(records)) + [json.dumps(ghost), json.dumps(beyond)])
+                                        + "\n")
+    for fmt, text in before.items():
+        r = lexibench("export", str(out), "--format", fmt, env=suite)
+        assert r.returncode == 0, r.stderr
+        assert r.stdout == text  # same bytes: plan order, and the two records outside the plan left out
+        assert "2 record(s) outside its plan" in r.stderr and r.stderr.count("\n") == 1
+    rows = list(csv.DictReader(io.StringIO(before["csv"])))
+    assert [row["task"] for row in rows] == ["reach", "grasp"]  # the suite's order
