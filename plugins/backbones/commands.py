@@ -11,10 +11,6 @@ from pathlib import Path
 import click
 
 
-#: ``--lexicon``'s default for the VQAA-encoded codes; with ``--adapter`` the adapter's own codebook is used
-DEFAULT_LEXICON = "results/vqaa/default"
-
-
 def _default_demos() -> str:
     return os.environ.get("LEXIBENCH_DEMOS", "demos/atomaction")
 
@@ -33,8 +29,8 @@ def _default_demos() -> str:
 @click.option("--subtask-codes", is_flag=True,
               help="Train the LexiconVLA arm: subtask instructions + frozen VQAA codes through the injector.")
 @click.option("--lexicon", "lexicon_dir", default=None,
-              help=f"Frozen lexicon checkpoint for --subtask-codes [default: {DEFAULT_LEXICON}; with --adapter, "
-                   "the codebook the adapter was trained on].")
+              help="Frozen lexicon checkpoint for --subtask-codes [default: the lexicon plugin's default codebook; "
+                   "with --adapter, the codebook the adapter was trained on].")
 @click.option("--codes", "codes_file", type=click.Path(dir_okay=False), default=None,
               help="Precomputed per-sample codes (.npz) for --subtask-codes instead of running the lexicon.")
 @click.option("--subtask-only", is_flag=True, help="With --subtask-codes: the subtask-only control (no codes).")
@@ -87,9 +83,7 @@ def _train(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, r
     from lexibench.suite import resolve_suite
 
     from . import registry
-    from .codes import (lexicon_conditioning, load_codes_file, open_retrieval, planner_wording,
-                        retrieved_conditioning, sample_demos, subtask_conditioning)
-    from .injector import InjectorConfig
+    from .conditioning import code_conditioning
     from .language import encode
     from .policy import policies_dir
     from .samples import artifacts_root, build_samples, demo_files
@@ -130,8 +124,10 @@ def _train(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, r
     except (TypeError, ValueError) as exc:
         raise LexibenchError(f"bad {backbone} option: {exc}") from None
     suite = resolve_suite(suite_name)
-    # a missing or corrupt adapter/lexicon fails here, before minutes of sample building
-    opened = open_retrieval(adapter_dir, lexicon_dir) if adapter_dir else None
+    # the codes come from the plugin that provides them (the lexicon's); a missing or corrupt
+    # adapter/lexicon fails here, before minutes of sample building
+    codes = code_conditioning() if subtask_codes else None
+    opened = codes.open_retrieval(adapter_dir, lexicon_dir) if adapter_dir else None
     files, missing = demo_files(demos_dir, [t.name for t in suite.tasks])
     log = (lambda s: None) if quiet else click.echo
     if not files:
@@ -145,25 +141,9 @@ def _train(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, r
                         threads=threads, device=device)
     injector, conditioning = None, None
     if subtask_codes:
-        conditioning = subtask_conditioning(samples)
-        encoded = not (adapter_dir or subtask_only or codes_file)  # VQAA codes of the demo segments
-        demos = sample_demos(samples) if wording == "planner" or encoded else None  # read once
-        if adapter_dir:  # words the subtasks as the planner does, then retrieves their codes
-            conditioning = retrieved_conditioning(samples, adapter_dir, conditioning, lexicon_dir, log=log,
-                                                  demos=demos, cache_dir=artifacts_root() / "cache" / "retrieved-codes",
-                                                  opened=opened)
-        else:
-            if wording == "planner":
-                planner_wording(samples, conditioning, demos)
-            if codes_file:
-                conditioning = load_codes_file(codes_file, samples, conditioning)
-            elif encoded:
-                conditioning = lexicon_conditioning(samples, lexicon_dir or DEFAULT_LEXICON, conditioning,
-                                                    demos=demos)
-        g, d = conditioning.global_codes, conditioning.detail_codes
-        dim = int(g.shape[-1]) if g is not None else (int(d.shape[-1]) if d is not None else 1)
-        injector = InjectorConfig(code_dim=dim, num_detail=int(d.shape[1]) if d is not None else 1,
-                                  use_global=g is not None, use_history=g is not None, use_detail=d is not None)
+        conditioning, injector = codes.training_conditioning(
+            samples, adapter_dir=adapter_dir, lexicon_dir=lexicon_dir, codes_file=codes_file,
+            subtask_only=subtask_only, wording=wording, log=log, opened=opened)
     ident = json.dumps({"samples": samples.meta.get("key"), "config": cfg.to_dict(),
                         "injector": asdict(injector) if injector else None, "seed": seed, "batch": batch_size,
                         "lr": lr, "augment": augment, "codes": Path(codes_file).name if codes_file else None,

@@ -360,7 +360,7 @@ class Conditioning:
     Either one conditioning per sample (``subtask_embeddings`` indexed by the samples'
     ``subtask_id``; ``global_codes`` / ``detail_codes`` per sample), or, with
     ``subtask_choice``, K alternatives per sample (the planner's description styles; see
-    ``backbones.codes.planner_wording``): ``subtask_choice`` (S, K) indexes
+    ``lexicon.codes.planner_wording``): ``subtask_choice`` (S, K) indexes
     ``subtask_embeddings``, and codes retrieved per alternative are ``global_index`` (S, K)
     / ``detail_index`` (S, K, N_d) into ``global_codebook`` / ``detail_codebook``. An
     augmented batch draws one alternative per sample; an unaugmented one takes column 0

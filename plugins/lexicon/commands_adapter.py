@@ -10,7 +10,6 @@ from pathlib import Path
 
 import click
 
-from lexibench.errors import LexibenchError
 
 
 @click.command("adapter")

@@ -397,7 +397,7 @@ class Pipeline:
         def build(out: Path) -> dict[str, Any]:
             import torch
 
-            from lexibench_plugins.backbones.codes import (planner_wording, retrieved_conditioning,
+            from lexibench_plugins.lexicon.codes import (planner_wording, retrieved_conditioning,
                                                            subtask_conditioning)
             from lexibench_plugins.backbones.injector import InjectorConfig
             from lexibench_plugins.backbones.language import encode
@@ -459,7 +459,7 @@ class Pipeline:
 def write_sample_codes(samples: Any, conditioning: Any, path: Path) -> None:
     """Write the frozen codes of every policy training sample to ``path`` (``.npz`` with the
     sample set's key, for provenance): ``global_codes`` (S, d_c) and ``detail_codes``
-    (S, N_d, d_c) as ``backbones.codes.retrieved_conditioning`` retrieved them for the
+    (S, N_d, d_c) as ``lexicon.codes.retrieved_conditioning`` retrieved them for the
     reference planner's default wording (the codes of the other styles are drawn in training).
     """
     import numpy as np

@@ -6,6 +6,16 @@ Commands are attached lazily: loading the plugin imports no torch model code.
 from __future__ import annotations
 
 from lexibench.hookspecs import hookimpl
+from lexibench_plugins.backbones.conditioning import register_code_conditioning
+
+
+def _codes():
+    from . import codes
+
+    return codes
+
+
+register_code_conditioning(_codes)  # train policy --subtask-codes takes its codes from here
 
 
 @hookimpl
@@ -18,6 +28,10 @@ def register_commands(cli):
     __import__("lexibench_plugins.lexicon.dataset.commands", fromlist=["attach"]).attach(cli)  # AtomAction dataset
     __import__("lexibench_plugins.lexicon.dataset.commands_segment", fromlist=["attach"]).attach(cli)  # dataset segment-eval
     __import__("lexibench_plugins.lexicon.commands_adapter", fromlist=["attach"]).attach(cli)  # train adapter
+    from .probe import probe_cmd, probe_table_cmd  # the diagnostic probe: `probe`, `probe-table`
+
+    cli.add_command(probe_cmd)
+    cli.add_command(probe_table_cmd)
 
 
 @hookimpl

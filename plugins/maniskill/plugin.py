@@ -45,8 +45,3 @@ def register_commands(cli):
     from .demos import demos
 
     cli.add_command(demos)
-    # --- the diagnostic probe (lexibench probe, probe-table) ---
-    from .probe import probe_cmd, probe_table_cmd
-
-    cli.add_command(probe_cmd)
-    cli.add_command(probe_table_cmd)

@@ -304,6 +304,13 @@ class ReferencePlanner(Planner):
         self._reference: tuple[list[str], list[str]] | None = None
 
     # ------------------------------------------------------------------ PLAN
+
+    def word_plan(self, labels: Sequence[str], objects: Sequence[str], task: str, instruction: str,
+                  style: str | None = None) -> list[str]:
+        """The instruction of every step of a plan, worded as this planner words them at
+        evaluation (:func:`phrase_plan` with its phrasing cache; ``style`` defaults to its own)."""
+        return phrase_plan(labels, objects, task, instruction, cache=self.cache, style=style or self.style)
+
     def reset(self, context: EpisodeContext) -> None:
         """Start an episode: read the task's reference sequence once (the env was just reset)."""
         self.context = context

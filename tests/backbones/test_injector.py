@@ -119,7 +119,7 @@ def test_lexicon_codes_come_from_each_keyframe_segment(monkeypatch, tmp_path):
 
     import lexibench_plugins.lexicon.vqaa.api as api
     import lexibench_plugins.maniskill.demos as demos_mod
-    from lexibench_plugins.backbones import codes
+    from lexibench_plugins.lexicon import codes
     from lexibench_plugins.backbones.samples import Conditioning, synthetic_samples
     from lexibench_plugins.lexicon.dataset.normalize import FIELD_METHODS, FIELD_OUT_DIMS
 
@@ -170,7 +170,7 @@ def test_lexicon_codes_come_from_each_keyframe_segment(monkeypatch, tmp_path):
 
 def test_codes_file_with_either_codebook(tmp_path, synthetic):
     from lexibench.errors import LexibenchError
-    from lexibench_plugins.backbones.codes import load_codes_file
+    from lexibench_plugins.lexicon.codes import load_codes_file
     from lexibench_plugins.backbones.samples import Conditioning
 
     n = len(synthetic)

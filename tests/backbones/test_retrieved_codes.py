@@ -1,5 +1,5 @@
 """Policy conditioning as the paper trains it: subtask instructions in the planner's wording
-and codes retrieved by the frozen adapter at each subtask boundary (``backbones.codes``),
+and codes retrieved by the frozen adapter at each subtask boundary (``lexicon.codes``),
 drawn per sample in an augmented batch (``samples.make_batch``)."""
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import torch
 
-from lexibench_plugins.backbones import codes
+from lexibench_plugins.lexicon import codes
 from lexibench_plugins.backbones.samples import Conditioning, history_indices, make_batch, synthetic_samples
 from lexibench_plugins.lexicon.dataset.describe import STYLES
 from lexibench_plugins.planners.reference import phrase_plan

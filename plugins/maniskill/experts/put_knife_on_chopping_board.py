@@ -7,10 +7,9 @@ from __future__ import annotations
 from typing import Any, Iterator
 
 import numpy as np
-import sapien
 
 from ..tasks.base import ExpertKeyframe
-from .common import np_vec, pose_of, reachable, unwrap
+from .common import np_vec, reachable, unwrap
 from .parts_transport import (CLEARANCE, actor_yaw, aligned_q, closing_for_yaw, grasp_candidates, pick, place,
                               tcp_for_origin)
 

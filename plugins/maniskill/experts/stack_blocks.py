@@ -9,9 +9,8 @@ from typing import Any, Iterator
 import numpy as np
 
 from ..tasks.base import ExpertKeyframe
-from .common import np_vec, reachable, tcp_closing_axis, unwrap
-from .parts_transport import (CLEARANCE, aligned_q, actor_yaw, closing_for_yaw, grasp_candidates, pick, place, retreat,
-                              tcp_for_origin)
+from .common import np_vec, unwrap
+from .parts_transport import (CLEARANCE, aligned_q, actor_yaw, closing_for_yaw, grasp_candidates, pick, place, retreat)
 
 
 def stack_order(env: Any) -> list[int]:

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 from typing import Any, Iterator
 
-import numpy as np
 import sapien
 
 from ..tasks.base import ExpertKeyframe

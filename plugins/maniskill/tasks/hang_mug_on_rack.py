@@ -25,7 +25,6 @@ approach (mug) -> grasp (mug) -> lift (mug) -> transfer (mug, beside the peg tip
 from __future__ import annotations
 
 import numpy as np
-import sapien
 from mani_skill.utils.registration import register_env
 
 from ..experts.hang_mug_on_rack import expert, grasp_center, hole_center, tip_target

@@ -29,7 +29,7 @@ def frame_shapes(inner_hx: float, inner_hy: float, wall: float, half_h: float,
     tall, centred at ``center`` (in the actor's frame).
     """
     cx, cy, cz = center
-    ox, oy = inner_hx + wall, inner_hy + wall
+    oy = inner_hy + wall
     return [
         box((wall / 2, oy, half_h), (cx + inner_hx + wall / 2, cy, cz), color, **kw),
         box((wall / 2, oy, half_h), (cx - inner_hx - wall / 2, cy, cz), color, **kw),

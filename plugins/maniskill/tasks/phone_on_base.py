@@ -31,7 +31,7 @@ from mani_skill.utils.registration import register_env
 from ..experts.parts_transport import actor_yaw, pregrasp_point
 from ..experts.phone_on_base import expert, grasp_center, slot_target
 from .base import MSTask, register_task
-from .parts_transport import (carried_over, held, lifted, p_of, resting_at, sample_positions, set_friction,
+from .parts_transport import (carried_over, held, lifted, resting_at, sample_positions, set_friction,
                               tcp_near)
 from .scene import LexiTableEnv, box, build_actor, set_pose, yaw_quat
 

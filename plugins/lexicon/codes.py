@@ -1,4 +1,6 @@
-"""Per-sample conditioning for ``train policy --subtask-codes`` (the LexiconVLA arm).
+"""Per-sample conditioning for ``train policy --subtask-codes`` (the LexiconVLA arm); the
+lexicon plugin registers this module as the backbones' code provider
+(``lexibench_plugins.backbones.conditioning``).
 
 The paper's protocol (``retrieved_conditioning``, ``train policy --adapter DIR``): the
 subtask instruction of a training keyframe is worded as the planner words it
@@ -35,12 +37,12 @@ import numpy as np
 from lexibench import atomic
 from lexibench.errors import LexibenchError
 
-from .samples import Conditioning, SampleSet
+from lexibench_plugins.backbones.samples import Conditioning, SampleSet
 
 
 def subtask_conditioning(samples: SampleSet, max_history: int = 25) -> Conditioning:
     """Conditioning with the subtask instructions only (codes added by the functions below)."""
-    from .language import encode
+    from lexibench_plugins.backbones.language import encode
 
     return Conditioning(subtask_embeddings=encode(samples.subtasks), max_history=max_history)
 
@@ -68,7 +70,7 @@ def load_codes_file(path: str | Path, samples: SampleSet, cond: Conditioning) ->
 
 def _normalizer(lex: Any):
     """The lexicon's 39-D featurization, from the statistics (or their file) its checkpoint names."""
-    from lexibench_plugins.lexicon.dataset.normalize import Normalizer, load_stats
+    from .dataset.normalize import Normalizer, load_stats
 
     ref = lex.normalization
     if ref is None:
@@ -90,7 +92,7 @@ def lexicon_conditioning(samples: SampleSet, lexicon_dir: str | Path, cond: Cond
                          batch_size: int = 64, demos: list[Any] | None = None) -> Conditioning:
     """Codes from the frozen VQAA encoder (hard nearest codewords) applied to each sample's
     segment; ``demos``: :func:`sample_demos` of ``samples``, when the caller has read them."""
-    from lexibench_plugins.lexicon.vqaa.api import FrozenLexicon
+    from .vqaa.api import FrozenLexicon
 
     lex = FrozenLexicon.load(lexicon_dir)
     norm = _normalizer(lex)
@@ -114,16 +116,19 @@ def lexicon_conditioning(samples: SampleSet, lexicon_dir: str | Path, cond: Cond
 
 def planner_wording(samples: SampleSet, cond: Conditioning, demos: list[Any] | None = None) -> Conditioning:
     """Subtask instructions as the reference planner words them: for every sample, its
-    keyframe's step of ``planners.reference.phrase_plan`` over the demo's phases and objects
+    keyframe's step of the reference planner's ``word_plan`` over the demo's phases and objects
     in each of the eight description styles (``describe.STYLES``; column 0 is ``short``, the
     planner's default). The paper fine-tunes the policy on the planner's subtask
     instructions; one fixed "<label> the <object>" wording (``samples.subtask_instruction``)
     leaves the planner's phrasings out of the policy's training distribution."""
-    from lexibench_plugins.lexicon.dataset.describe import STYLES
-    from lexibench_plugins.planners.reference import phrase_plan
+    from lexibench.plugins import get_registry
+    from lexibench_plugins.backbones.language import encode
 
-    from .language import encode
+    from .dataset.describe import STYLES
 
+    # the planner plugin words its own plans (``word_plan``); taken through the registry, as
+    # the wrapper takes it at evaluation, so the lexicon does not import the planners above it
+    planner = get_registry().build("planner", "reference")
     demos = demos if demos is not None else sample_demos(samples)
     per_demo: dict[int, list[list[str]]] = {}  # demo -> style -> per-keyframe text
     texts: list[str] = []
@@ -135,7 +140,8 @@ def planner_wording(samples: SampleSet, cond: Conditioning, demos: list[Any] | N
             d = demos[i]
             instruction = samples.instructions[int(samples.instruction_id[row])]
             objects = (list(d.objects) + [""] * len(d.phases))[: len(d.phases)]
-            per_demo[i] = [phrase_plan(list(d.phases), objects, d.task, instruction, style=st) for st in STYLES]
+            per_demo[i] = [planner.word_plan(list(d.phases), objects, d.task, instruction, style=st)
+                           for st in STYLES]
         for j, plan in enumerate(per_demo[i]):
             text = plan[k]
             if text not in where:
@@ -162,8 +168,8 @@ def open_retrieval(adapter_dir: str | Path, lexicon_dir: str | Path | None = Non
     """The frozen adapter and the lexicon whose codes it retrieves (``lexicon_dir``, else the
     codebook the adapter was trained on): (adapter, FrozenLexicon, lexicon directory).
     LexibenchError when either is missing or corrupt."""
-    from lexibench_plugins.lexicon.adapter import load_adapter
-    from lexibench_plugins.lexicon.vqaa.api import FrozenLexicon
+    from .adapter import load_adapter
+    from .vqaa.api import FrozenLexicon
 
     model, meta = load_adapter(adapter_dir)
     lexicon_dir = lexicon_dir or meta.get("lexicon")
@@ -189,7 +195,7 @@ def retrieved_conditioning(samples: SampleSet, adapter_dir: str | Path, cond: Co
     With ``cache_dir`` the retrieved indices are kept in ``<cache_dir>/<key>.npz``, keyed by
     the sample set, the adapter's and the lexicon's weights and the subtask texts, so a
     resumed or repeated training does not retrieve again."""
-    from lexibench_plugins.lexicon.adapter import CodeRetriever
+    from .adapter import CodeRetriever
 
     model, lex, lexicon_dir = opened or open_retrieval(adapter_dir, lexicon_dir)
     retriever = CodeRetriever(model, lex)
@@ -255,9 +261,46 @@ def _attach_indices(cond: Conditioning, lex: Any, gi: Any, di: Any) -> Condition
 
 def sample_demos(samples: SampleSet) -> list[Any]:
     """The demos behind ``samples`` in ``demo_id`` order (the files the sample set was built from)."""
-    from .samples import read_demos
+    from lexibench_plugins.backbones.samples import read_demos
 
     demos: list[Any] = []
     for f in samples.meta.get("files", []):
         demos.extend(read_demos(Path(f), samples.meta.get("per_task")))
     return demos
+
+
+#: ``--lexicon``'s default for the VQAA-encoded codes; with ``--adapter`` the adapter's own codebook is used
+DEFAULT_LEXICON = "results/vqaa/default"
+
+
+def training_conditioning(samples: SampleSet, *, adapter_dir: str | Path | None = None,
+                          lexicon_dir: str | Path | None = None, codes_file: str | Path | None = None,
+                          subtask_only: bool = False, wording: str = "planner", log: Any = None,
+                          opened: Any = None) -> tuple[Conditioning, Any]:
+    """``(Conditioning, InjectorConfig)`` of ``train policy --subtask-codes`` for ``samples``:
+    codes retrieved by a frozen adapter (``adapter_dir``, the paper's protocol), precomputed
+    (``codes_file``), none (``subtask_only``), or the frozen VQAA encoder's codes of each
+    demo segment (teacher-forced)."""
+    from lexibench_plugins.backbones.injector import InjectorConfig
+    from lexibench_plugins.backbones.samples import artifacts_root
+
+    log = log or (lambda line: None)
+    conditioning = subtask_conditioning(samples)
+    encoded = not (adapter_dir or subtask_only or codes_file)  # VQAA codes of the demo segments
+    demos = sample_demos(samples) if wording == "planner" or encoded else None  # read once
+    if adapter_dir:  # words the subtasks as the planner does, then retrieves their codes
+        conditioning = retrieved_conditioning(samples, adapter_dir, conditioning, lexicon_dir, log=log,
+                                              demos=demos, cache_dir=artifacts_root() / "cache" / "retrieved-codes",
+                                              opened=opened)
+    else:
+        if wording == "planner":
+            planner_wording(samples, conditioning, demos)
+        if codes_file:
+            conditioning = load_codes_file(codes_file, samples, conditioning)
+        elif encoded:
+            conditioning = lexicon_conditioning(samples, lexicon_dir or DEFAULT_LEXICON, conditioning, demos=demos)
+    g, d = conditioning.global_codes, conditioning.detail_codes
+    dim = int(g.shape[-1]) if g is not None else (int(d.shape[-1]) if d is not None else 1)
+    injector = InjectorConfig(code_dim=dim, num_detail=int(d.shape[1]) if d is not None else 1,
+                              use_global=g is not None, use_history=g is not None, use_detail=d is not None)
+    return conditioning, injector

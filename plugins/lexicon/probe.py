@@ -122,7 +122,7 @@ def demo_action(demo: Any, i: int) -> KeyframeAction:
 
 def subtask_instructions(demo: Any) -> list[str]:
     """One instruction per phase: the instructional style of the AtomAction description grammar."""
-    from lexibench_plugins.lexicon.dataset.describe import describe_task
+    from .dataset.describe import describe_task
 
     rows = describe_task(demo.task, demo.instruction, list(demo.phases), list(demo.objects), variation=demo.variation)
     return [r["instructional"] for r in rows]
@@ -247,7 +247,7 @@ def run_atomic(sim: Any, policy: Policy, task: TaskSpec, demo: Any, segment: int
 
 def collect_probe_demos(sim: Any, suite_name: str, task: TaskSpec, n: int, out_dir: Path) -> list[Any]:
     """The task's validation demos (collected once into ``out_dir``, complete ones only)."""
-    from .demos import collect_task, load_demos
+    from lexibench_plugins.maniskill.demos import collect_task, load_demos
 
     path = out_dir / f"{task.name}.h5"
     if not path.exists():

@@ -8,7 +8,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from lexibench_plugins.maniskill.probe import (check_handoff, demo_is_complete, quaternion_angle_deg,
+from lexibench_plugins.lexicon.probe import (check_handoff, demo_is_complete, quaternion_angle_deg,
                                                reference_state, strict_success)
 
 DOWN = (0.0, 1.0, 0.0, 0.0)  # wxyz: gripper pointing down
@@ -93,7 +93,7 @@ def stack_demo(tmp_path_factory):
 
 @pytest.mark.slow
 def test_prefix_replay_is_deterministic_and_valid(stack_demo):
-    from lexibench_plugins.maniskill.probe import _tcp, demo_action
+    from lexibench_plugins.lexicon.probe import _tcp, demo_action
 
     sim, task, demo = stack_demo
     seg = len(demo.phases) - 1
@@ -115,7 +115,7 @@ def test_prefix_replay_is_deterministic_and_valid(stack_demo):
 @pytest.mark.slow
 def test_oracle_solves_every_atom_and_holding_still_fails(stack_demo):
     """The probe's own check: replaying the demo's keyframe passes each atom; the floor does not."""
-    from lexibench_plugins.maniskill.probe import DemoReplayOracle, run_atomic
+    from lexibench_plugins.lexicon.probe import DemoReplayOracle, run_atomic
 
     sim, task, demo = stack_demo
     oracle = DemoReplayOracle()
