@@ -11,7 +11,8 @@ the CPU-time ones much less.
     nice -n 10 .venv/bin/python benchmarks/bench_backbones.py [--backbones rvt rvt2] [--steps 6] [--json out.json]
 
 A backbone may carry config overrides, ``NAME:KEY=VALUE[,KEY=VALUE]`` (values read as YAML),
-so that variants are compared in one run, e.g. ``--backbones peract peract:stem_channels=16``.
+so that variants are compared in one run, e.g. ``--backbones peract peract:stem_channels=16``;
+``--threads 1 2`` repeats every row at each thread count.
 """
 
 from __future__ import annotations
@@ -95,19 +96,22 @@ def main(argv=None) -> int:
     ap.add_argument("--backbones", nargs="*", default=None, help=f"default: {' '.join(names())}")
     ap.add_argument("--steps", type=int, default=6)
     ap.add_argument("--batch-size", type=int, default=16)
-    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--threads", type=int, nargs="+", default=[1],
+                    help="torch threads; several values give one row per backbone and thread count")
     ap.add_argument("--json", default=None)
     args = ap.parse_args(argv)
     rows = []
     for name in args.backbones or names():
-        try:
-            rows.append(bench(name, args.steps, args.batch_size, args.threads))
-        except Exception as exc:  # one backbone failing must not hide the others
-            rows.append({"backbone": name, "error": f"{type(exc).__name__}: {exc}".splitlines()[0]})
-        print(json.dumps(rows[-1]), flush=True)
+        for threads in args.threads:
+            try:
+                rows.append(bench(name, args.steps, args.batch_size, threads))
+            except Exception as exc:  # one backbone failing must not hide the others
+                rows.append({"backbone": name, "threads": threads,
+                             "error": f"{type(exc).__name__}: {exc}".splitlines()[0]})
+            print(json.dumps(rows[-1]), flush=True)
     from tabulate import tabulate
 
-    cols = ["backbone", "parameters", "train_samples_per_s_wall", "train_samples_per_cpu_s", "infer_ms_wall",
+    cols = ["backbone", "threads", "parameters", "train_samples_per_s_wall", "train_samples_per_cpu_s", "infer_ms_wall",
             "infer_ms_cpu", "error"]
     print(tabulate([[r.get(c, "") for c in cols] for r in rows], headers=cols))
     print(f"load average at the end: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")

@@ -50,6 +50,7 @@ class BridgeVLAConfig(BackboneConfig):
     image_size: int = 64            # orthographic view side in pixels (BridgeVLA: 224)
     views: tuple[str, ...] = ("top", "front", "right")   # RVT-2 / BridgeVLA's three
     image_encoder: str = "efficientnet-lite0"   # frozen; "random" for tests; "hf:<dir>" for a local VLM tower
+    channels_last: bool = True      # the frozen tower's memory layout (speed only: same features to rounding)
     max_text_tokens: int = 24
     text: str = "tokens"            # "tokens": MiniLM token embeddings; "sentence": the pooled vector
     dim: int = 96                   # trainable fusion Transformer width
@@ -76,7 +77,7 @@ class BridgeVLANet(nn.Module):
             raise ValueError(f"bridgevla: image_size must be a multiple of {FrozenImageEncoder.stride}")
         self.cfg = cfg
         d, g, v = cfg.dim, cfg.patch_grid, len(cfg.views)
-        self.encoder = FrozenImageEncoder(cfg.image_encoder)
+        self.encoder = FrozenImageEncoder(cfg.image_encoder, cfg.channels_last)
         self.img_proj = nn.Linear(self.encoder.out_channels, d)
         self.txt_proj = nn.Linear(cfg.text_dim, d)
         self.prop_proj = nn.Linear(cfg.proprio_dim, d)
