@@ -83,13 +83,16 @@ class KeyframeBackbone(nn.Module):
         return self.injector is not None and self.injector.active(batch)
 
     def inject_tokens(self, tokens: torch.Tensor, batch: Mapping[str, Any]) -> tuple[torch.Tensor, int]:
-        """FiLM ``tokens`` (B, L, d) and append the injector's tokens; returns (tokens, n_extra)."""
+        """FiLM ``tokens`` (B, L, d), then read the condition tokens by gated cross-attention
+        (``n_extra`` 0) or append them (``append`` mode); returns (tokens, n_extra)."""
         if not self.injection_active(batch):
             return tokens, 0
         tokens = self.injector.modulate(tokens, batch)
         extra = self.injector.extra_tokens(batch)
         if extra is None:
             return tokens, 0
+        if self.injector.cross is not None:
+            return self.injector.cross_attend(tokens, extra), 0
         return torch.cat([tokens, extra], dim=1), int(extra.shape[1])
 
     @staticmethod

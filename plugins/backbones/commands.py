@@ -55,10 +55,14 @@ def _default_demos() -> str:
 @click.option("--zoo", "zoo_entry", default=None, metavar="NAME",
               help="Train into the model-zoo entry NAME (zoo/NAME: resumed when it holds a checkpoint) and "
                    "record this stint in its card.yaml.")
+@click.option("--init-from", "init_from", default=None, metavar="CKPT",
+              help="Start from this trained checkpoint (a directory, or zoo:NAME) of the same backbone: its "
+                   "weights and config; with --subtask-codes the injector is added as an exact identity and "
+                   "the whole model fine-tunes at --lr.")
 @click.option("--quiet", is_flag=True, help="No progress bar.")
 def train_policy(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, resume, subtask_codes,
                  lexicon_dir, codes_file, subtask_only, adapter_dir, wording, batch_size, lr, seed, no_augment,
-                 options, threads, device, stop_after, zoo_entry, quiet):
+                 options, threads, device, stop_after, zoo_entry, init_from, quiet):
     """Train a keyframe backbone on the suite's demos (resumable; checkpoints in safetensors)."""
     from lexibench.cli import _options
     from lexibench.errors import LexibenchError
@@ -67,14 +71,14 @@ def train_policy(backbone, suite_name, demos_dir, per_task, steps, minutes, out_
         _train(backbone, suite_name, demos_dir or _default_demos(), per_task, steps, minutes, out_dir, resume,
                subtask_codes, lexicon_dir, codes_file, subtask_only, adapter_dir, wording, batch_size, lr, seed,
                not no_augment, _options(None, None, options), threads, quiet, device=device, stop_after=stop_after,
-               zoo_entry=zoo_entry)
+               zoo_entry=zoo_entry, init_from=init_from)
     except LexibenchError as exc:
         raise click.ClickException(str(exc)) from None
 
 
 def _train(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, resume, subtask_codes, lexicon_dir,
            codes_file, subtask_only, adapter_dir, wording, batch_size, lr, seed, augment, overrides, threads, quiet,
-           device="cpu", stop_after=None, zoo_entry=None):
+           device="cpu", stop_after=None, zoo_entry=None, init_from=None):
     from dataclasses import asdict, fields, replace
 
     import torch
@@ -115,6 +119,20 @@ def _train(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, r
     device = resolve_device(device)
     cls = registry.model_class(backbone)
     cfg = cls.config_cls()
+    init_dir = None
+    if init_from is not None:
+        from .policy import resolve_checkpoint
+
+        init_dir, _ = resolve_checkpoint(backbone, init_from, suite_name)
+        base = read_meta(init_dir)
+        if base["backbone"] != backbone:
+            raise LexibenchError(f"--init-from {init_from} holds a {base['backbone']!r} backbone, not {backbone!r}")
+        if overrides:
+            raise LexibenchError("--init-from takes the base checkpoint's config: drop --option")
+        try:
+            cfg = cls.config_cls.from_dict(base["config"])
+        except (TypeError, ValueError) as exc:
+            raise LexibenchError(f"--init-from {init_from}: unusable config ({exc})") from None
     known = {f.name for f in fields(cfg)}
     bad = sorted(set(overrides) - known)
     if bad:
@@ -144,7 +162,8 @@ def _train(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, r
         conditioning, injector = codes.training_conditioning(
             samples, adapter_dir=adapter_dir, lexicon_dir=lexicon_dir, codes_file=codes_file,
             subtask_only=subtask_only, wording=wording, log=log, opened=opened)
-    ident = json.dumps({"samples": samples.meta.get("key"), "config": cfg.to_dict(),
+    ident = json.dumps({**({"init_from": str(init_from)} if init_from else {}),
+                        "samples": samples.meta.get("key"), "config": cfg.to_dict(),
                         "injector": asdict(injector) if injector else None, "seed": seed, "batch": batch_size,
                         "lr": lr, "augment": augment, "codes": Path(codes_file).name if codes_file else None,
                         "adapter": str(adapter_dir) if adapter_dir else None,
@@ -165,7 +184,8 @@ def _train(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, r
     t0 = time.time()
     try:
         meta = train(backbone, samples, cfg, out, opts, injector=injector, conditioning=conditioning, lang=lang,
-                     resume=resume, extra_meta=extra, progress=not quiet, log=log, stop_after_minutes=stop_after)
+                     resume=resume, extra_meta=extra, progress=not quiet, log=log, stop_after_minutes=stop_after,
+                     init_from=init_dir)
     finally:
         if zoo_entry is not None and (out / "checkpoint.json").exists():
             _record_stint(zoo_entry, out, start_step, time.time() - t0, threads, device, suite, samples, per_task)

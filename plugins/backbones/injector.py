@@ -9,15 +9,24 @@ design) the injection is:
   codes (codes of earlier subtasks only): every backbone token ``x`` becomes
   ``x * (1 + gamma) + beta``; the last layer is zero-initialised, so a freshly built
   injector starts as the identity on the tokens;
-- the detail codes as ``N_d`` extra tokens (with a learned type embedding) that the
-  backbone's attention reads (the paper's detail codes condition through cross-attention;
-  joint self-attention over the token set contains that read);
-- the subtask instruction (a frozen MiniLM sentence embedding) as one extra token.
+- the detail codes (with a learned type embedding) and the subtask instruction (a frozen
+  MiniLM sentence embedding) as ``N_d + 1`` condition tokens, read in one of two ways
+  (``InjectorConfig.mode``):
 
-A backbone calls :meth:`CodeInjector.modulate` on its token sequence and
-:meth:`CodeInjector.extra_tokens` for the tokens to append, and drops those extra tokens
-after its attention layers. With the injector absent, disabled, or the batch carrying no
-codes, the backbone skips both calls and computes exactly the base policy.
+  - ``gated`` (the default): a gated cross-attention layer over the condition tokens,
+    ``x + tanh(alpha) * CrossAttn(LN(x), c)``, with ``alpha`` zero-initialised (as
+    Flamingo's gated cross-attention; the paper's detail codes "condition through
+    cross-attention"). With the FiLM's zero-initialised last layer, a freshly built
+    injector is an exact identity, so a code-conditioned policy initialised from a trained
+    base (``train policy --init-from``) acts exactly as that base at step 0;
+  - ``append`` (checkpoints written before ``mode`` existed): the condition tokens are
+    appended to the backbone's joint sequence, read by its self-attention and dropped
+    after it (not an identity at initialisation: their keys take part in every softmax).
+
+A backbone calls :meth:`~.base.KeyframeBackbone.inject_tokens` on its token sequence, which
+applies the FiLM and the cross-attention, or appends the condition tokens for the backbone
+to drop after its attention layers. With the injector absent, disabled, or the batch
+carrying no codes, the backbone skips it and computes exactly the base policy.
 
 Batch keys (tensors): ``subtask_lang`` (B, 384), ``global_code`` (B, d_c),
 ``detail_codes`` (B, N_d, d_c), ``code_history`` (B, H, d_c), ``code_history_mask`` (B, H).
@@ -48,6 +57,18 @@ class InjectorConfig:
     use_subtask: bool = True
     enabled: bool = True
     text_dim: int = 384
+    mode: str = "gated"   # "gated" cross-attention (identity at init) or "append" (tokens in the joint sequence)
+
+    def __post_init__(self) -> None:
+        if self.mode not in ("gated", "append"):
+            raise ValueError(f"injector mode must be 'gated' or 'append', not {self.mode!r}")
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, object]) -> "InjectorConfig":
+        """From a checkpoint's ``injector`` record; one written before ``mode`` existed appended its tokens."""
+        data = dict(data)
+        data.setdefault("mode", "append")
+        return cls(**data)
 
 
 def has_injection(batch: Mapping[str, object]) -> bool:
@@ -74,6 +95,13 @@ class CodeInjector(nn.Module):
         self.detail_in = nn.Linear(c.code_dim, d_model) if c.use_detail else None
         self.detail_type = nn.Parameter(torch.zeros(1, c.num_detail, d_model)) if c.use_detail else None
         self.subtask_in = nn.Linear(c.text_dim, d_model) if c.use_subtask else None
+        if c.mode == "gated" and (c.use_detail or c.use_subtask):
+            heads = next(h for h in (8, 4, 2, 1) if d_model % h == 0)
+            self.cross_norm = nn.LayerNorm(d_model)
+            self.cross = nn.MultiheadAttention(d_model, heads, batch_first=True)
+            self.cross_gate = nn.Parameter(torch.zeros(1))
+        else:
+            self.cross_norm = self.cross = self.cross_gate = None
 
     def active(self, batch: Mapping[str, object]) -> bool:
         """Whether this injector changes the backbone's computation for ``batch``."""
@@ -118,3 +146,9 @@ class CodeInjector(nn.Module):
         if self.subtask_in is not None and s is not None:
             parts.append(self.subtask_in(s)[:, None, :])
         return torch.cat(parts, dim=1) if parts else None
+
+    def cross_attend(self, tokens: torch.Tensor, condition: torch.Tensor) -> torch.Tensor:
+        """``tokens + tanh(gate) * CrossAttn(LN(tokens), condition)`` (``gated`` mode; the
+        gate starts at 0, so this starts as the identity)."""
+        read = self.cross(self.cross_norm(tokens), condition, condition, need_weights=False)[0]
+        return tokens + torch.tanh(self.cross_gate) * read

@@ -148,7 +148,7 @@ def build_model(name: str, config: Mapping[str, Any] | Any, injector: Mapping[st
 
     cls = model_class(name)
     cfg = config if not isinstance(config, Mapping) else cls.config_cls.from_dict(dict(config))
-    inj = injector if injector is None or isinstance(injector, InjectorConfig) else InjectorConfig(**dict(injector))
+    inj = injector if injector is None or isinstance(injector, InjectorConfig) else InjectorConfig.from_dict(injector)
     return cls(cfg, inj)
 
 
@@ -192,12 +192,42 @@ def load_checkpoint(ckpt_dir: str | Path, optimizer: Any = None, model: Any = No
     return model, meta
 
 
+def load_base_weights(model: Any, ckpt_dir: str | Path) -> int:
+    """Load a trained checkpoint's weights into ``model`` (same backbone and config; ``model``
+    may add an injector, whose parameters keep their initialisation); returns the
+    checkpoint's step. Anything else that does not match is a one-line LexibenchError."""
+    from safetensors import SafetensorError
+    from safetensors.torch import load_file
+
+    d = Path(ckpt_dir)
+    meta = read_meta(d)
+    if meta["backbone"] != model.name:
+        raise LexibenchError(f"--init-from {d} holds a {meta['backbone']!r} backbone, not {model.name!r}")
+    try:
+        same = type(model.config).from_dict(dict(meta.get("config") or {})).to_dict() == model.config.to_dict()
+    except (TypeError, ValueError):
+        same = False
+    if not same:
+        raise LexibenchError(f"--init-from {d} was trained with another {model.name} config; drop --option "
+                             "overrides (the base checkpoint's config is used)")
+    try:
+        state = load_file(str(d / "model.safetensors"))
+        result = model.load_state_dict(state, strict=False)
+    except (SafetensorError, OSError, RuntimeError) as exc:
+        raise LexibenchError(f"corrupt backbone checkpoint {d}: {str(exc).splitlines()[0][:200]}") from None
+    bad_missing = [k for k in result.missing_keys if not k.startswith("injector.")]
+    if bad_missing or result.unexpected_keys:
+        names = ", ".join((bad_missing + list(result.unexpected_keys))[:4])
+        raise LexibenchError(f"--init-from {d} does not fit this model ({names} ...)")
+    return int(meta.get("train", {}).get("step", 0))
+
+
 # -- the loop ----------------------------------------------------------------------------
 def train(name: str, samples: SampleSet, config: Any, out_dir: str | Path, options: TrainOptions,
           injector: InjectorConfig | None = None, conditioning: Conditioning | None = None,
           lang: np.ndarray | None = None, resume: bool = False, extra_meta: Mapping[str, Any] | None = None,
           progress: bool = True, log: Callable[[str], None] = print, stop_after: int | None = None,
-          stop_after_minutes: float | None = None) -> dict[str, Any]:
+          stop_after_minutes: float | None = None, init_from: str | Path | None = None) -> dict[str, Any]:
     """Train backbone ``name`` on ``samples`` into ``out_dir``; returns the final meta.
 
     ``lang`` is the (n_instructions, 384) embedding table of ``samples.instructions``.
@@ -205,7 +235,9 @@ def train(name: str, samples: SampleSet, config: Any, out_dir: str | Path, optio
     ``stop_after`` ends this stint after that many steps, ``stop_after_minutes`` after that
     much wall-clock time (SIGTERM and Ctrl-C likewise): each leaves an unfinished checkpoint
     that ``resume`` continues as if never stopped (the schedule follows the step alone).
-    ``options.device``: ``cpu``, ``cuda`` (bf16 autocast) or ``auto``.
+    ``options.device``: ``cpu``, ``cuda`` (bf16 autocast) or ``auto``. ``init_from``: a trained
+    checkpoint of the same backbone and config whose weights start a fresh run (the injector's
+    parameters, absent there, keep their identity initialisation; see :func:`load_base_weights`).
     """
     import torch
 
@@ -226,9 +258,18 @@ def train(name: str, samples: SampleSet, config: Any, out_dir: str | Path, optio
         model, meta = load_checkpoint(out, optimizer=optim, model=model, restore_rng=True)
         step = int(meta["train"]["step"])
         elapsed = float(meta["train"].get("elapsed_s", 0.0))
+        if meta["train"].get("init_from"):  # a fine-tuning run keeps saying what it started from
+            extra_meta = {**dict(extra_meta or {})}
+            extra_meta["train"] = {**dict(extra_meta.get("train", {})), "init_from": meta["train"]["init_from"]}
         log(f"resuming {out} at step {step} ({elapsed:.0f} s trained)")
     elif (out / "checkpoint.json").exists() and not resume:
         raise LexibenchError(f"{out} already holds a checkpoint; pass --resume to continue it or choose another --out")
+    elif init_from is not None:
+        base_step = load_base_weights(model, init_from)
+        extra_meta = {**dict(extra_meta or {})}
+        extra_meta["train"] = {**dict(extra_meta.get("train", {})),
+                               "init_from": {"checkpoint": str(init_from), "step": base_step}}
+        log(f"initialised from {init_from} (step {base_step})")
     if hasattr(model, "bind_samples"):  # models with a per-sample memory bank (bridgevla_pp)
         model.bind_samples(samples)
     history = history_indices(samples, conditioning.max_history) if conditioning is not None else None

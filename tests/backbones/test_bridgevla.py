@@ -134,7 +134,12 @@ def test_injector_off_is_the_base_policy(synthetic, lang_table):
     assert torch.equal(out_base["heatmap1"], out_off["heatmap1"]) and torch.equal(out_base["rot_logits"],
                                                                                  out_off["rot_logits"])
     torch.manual_seed(3)
-    out_on = on({**b, **codes})  # enabled with codes: the detail/subtask tokens take part
+    out_on = on({**b, **codes})  # enabled with codes, at initialisation: still exactly the base
+    assert torch.equal(out_base["heatmap1"], out_on["heatmap1"])
+    with torch.no_grad():
+        on.injector.cross_gate.fill_(0.5)  # once the gate opens, the detail/subtask tokens take part
+    torch.manual_seed(3)
+    out_on = on({**b, **codes})
     assert not torch.equal(out_base["heatmap1"], out_on["heatmap1"])
 
 

@@ -88,3 +88,40 @@ def test_cuda_training_step_runs_and_saves_cpu_tensors(tmp_path, synthetic, lang
     assert meta["train"]["step"] == 2
     model, _ = load_checkpoint(tmp_path / "g")
     assert all(p.device.type == "cpu" for p in model.parameters())
+
+
+def test_init_from_a_base_checkpoint_starts_as_the_base(tmp_path, synthetic, lang_table):
+    # the code-conditioned arm fine-tunes from the base: at its step 0 it acts exactly as the base
+    import numpy as np
+
+    from lexibench_plugins.backbones.injector import InjectorConfig
+    from lexibench_plugins.backbones.samples import Conditioning, history_indices, make_batch
+    from lexibench_plugins.backbones.training import build_model, load_base_weights
+
+    cfg = _tiny_bridgevla()
+    quiet = dict(lang=lang_table, progress=False, log=lambda s: None)
+    train("bridgevla", synthetic, cfg, tmp_path / "base", TrainOptions(steps=3, batch_size=4, save_every=0), **quiet)
+    base, _ = load_checkpoint(tmp_path / "base")
+    inj = InjectorConfig(code_dim=8, num_detail=2)
+    model = build_model("bridgevla", cfg, inj).eval()
+    assert load_base_weights(model, tmp_path / "base") == 3
+    rng = np.random.default_rng(0)
+    cond = Conditioning(subtask_embeddings=rng.normal(size=(2, 384)).astype(np.float32),
+                        global_codes=rng.normal(size=(len(synthetic), 8)).astype(np.float32),
+                        detail_codes=rng.normal(size=(len(synthetic), 2, 8)).astype(np.float32))
+    plain = make_batch(synthetic, np.arange(4), cfg, lang_table)
+    coded = make_batch(synthetic, np.arange(4), cfg, lang_table, conditioning=cond,
+                       history=history_indices(synthetic, 25))
+    ref, out = base.predict(plain), model.predict(coded)
+    assert all(torch.equal(ref[k], out[k]) for k in ref)
+    # and a fine-tuning run records where it started, also after a resume
+    meta = train("bridgevla", synthetic, cfg, tmp_path / "arm", TrainOptions(steps=4, batch_size=4, save_every=0),
+                 injector=inj, conditioning=cond, init_from=tmp_path / "base", stop_after=2, **quiet)
+    assert meta["train"]["init_from"]["step"] == 3
+    meta = train("bridgevla", synthetic, cfg, tmp_path / "arm", TrainOptions(steps=4, batch_size=4, save_every=0),
+                 injector=inj, conditioning=cond, resume=True, **quiet)
+    assert meta["train"]["step"] == 4 and meta["train"]["init_from"]["checkpoint"] == str(tmp_path / "base")
+    other = _tiny_bridgevla()
+    other.dim = 64
+    with pytest.raises(LexibenchError, match="another bridgevla config"):
+        load_base_weights(build_model("bridgevla", other, inj), tmp_path / "base")

@@ -65,8 +65,11 @@ def test_injector_on_changes_the_output(tiny_rvt_config, synthetic, lang_table):
     assert coded["code_history_mask"].any()  # later keyframes see earlier codes
     plain = make_batch(synthetic, np.arange(4), cfg, lang_table)
     a = inj(plain)["rot_logits"]
+    assert torch.equal(a, inj(coded)["rot_logits"])  # a fresh injector is the identity
+    with torch.no_grad():
+        inj.injector.cross_gate.fill_(0.5)
     b = inj(coded)["rot_logits"]
-    assert not torch.allclose(a, b)  # detail/subtask tokens act even with the zero-initialised FiLM
+    assert not torch.allclose(a, b)  # once the gate opens, the detail/subtask tokens act
     # FiLM from the global code: once its last layer is non-zero, changing only the global code matters
     torch.nn.init.normal_(inj.injector.film[-1].weight, std=0.1)
     coded2 = dict(coded)
@@ -188,3 +191,45 @@ def test_codes_file_with_either_codebook(tmp_path, synthetic):
         np.savez(tmp_path / name, **arrays)
         with pytest.raises(LexibenchError, match=match):
             load_codes_file(tmp_path / name, synthetic, Conditioning())
+
+
+@pytest.mark.parametrize("name", ["rvt", "rvt2", "peract", "bridgevla", "bridgevla_pp"])
+def test_a_fresh_injector_acts_exactly_as_the_base(name, synthetic, lang_table):
+    # gated mode (the default): FiLM and cross-attention gate start at zero, so with codes in
+    # the batch the code-conditioned model still predicts bit for bit what its base predicts
+    from lexibench_plugins.backbones.registry import model_class
+
+    cls = model_class(name)
+    bridge = dict(image_size=16, image_encoder="random", dim=32, depth=1, heads=2, max_text_tokens=8)
+    small = {"rvt": dict(resolution=16, patch=4, d_model=32, heads=2, view_layers=1, cross_layers=1,
+                         feat_channels=8, head_hidden=32),
+             "rvt2": dict(resolution=16, patch=4, fine_resolution=16, fine_patch=4, d_model=32, heads=2,
+                          view_layers=1, cross_layers=1, feat_channels=8, head_hidden=32, bin_embed=8),
+             "peract": dict(grid=8, stem_channels=4, patch=4, dim=32, num_latents=8, latent_layers=1, heads=2,
+                            max_text_tokens=8, voxel_bounds=((-0.4, -0.4, 0.0), (0.4, 0.4, 0.4))),
+             "bridgevla": bridge, "bridgevla_pp": bridge}[name]
+    cfg = cls.config_cls(**small, num_points=256)
+    torch.manual_seed(0)
+    base = cls(cfg).eval()
+    torch.manual_seed(0)
+    coded_model = cls(cfg, InjectorConfig(code_dim=8, num_detail=2)).eval()
+    missing = coded_model.load_state_dict(base.state_dict(), strict=False).missing_keys
+    assert missing and all(k.startswith("injector.") for k in missing)
+    batch = make_batch(synthetic, np.arange(4), cfg, lang_table)
+    cond = _codes(len(synthetic))
+    coded = make_batch(synthetic, np.arange(4), cfg, lang_table, conditioning=cond,
+                       history=history_indices(synthetic, 25))
+    assert coded["code_history_mask"].any()
+    torch.manual_seed(5)
+    ref = base.predict(batch)
+    torch.manual_seed(5)
+    out = coded_model.predict(coded)
+    for k in ref:
+        assert torch.equal(ref[k], out[k]), k
+
+
+def test_append_mode_of_old_checkpoints_is_kept():
+    assert InjectorConfig.from_dict({"code_dim": 8}).mode == "append"
+    assert InjectorConfig.from_dict({"code_dim": 8, "mode": "gated"}).mode == "gated"
+    with pytest.raises(ValueError, match="gated"):
+        InjectorConfig(mode="film")

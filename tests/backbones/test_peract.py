@@ -180,6 +180,8 @@ def test_injector_off_is_the_base_policy(synthetic, lang_table):
         ref = base(b)
         assert all(torch.equal(ref[k], off({**b, **codes})[k]) for k in ref)
         assert all(torch.equal(ref[k], on(b)[k]) for k in ref)  # no codes in the batch
+        assert all(torch.equal(ref[k], on({**b, **codes})[k]) for k in ref)  # codes, at initialisation
+        on.injector.cross_gate.fill_(0.5)
         assert not torch.equal(ref["q"], on({**b, **codes})["q"])
 
 
