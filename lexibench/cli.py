@@ -93,7 +93,10 @@ def _workers(ctx, param, value):
 def _tasks(ctx, param, value: str | None):
     if value is None:
         return None
-    return tuple(t.strip() for t in value.split(",") if t.strip())
+    tasks = tuple(t.strip() for t in value.split(",") if t.strip())
+    if not tasks:
+        raise click.BadParameter(f"expected comma-separated task names, got {value!r}")
+    return tasks
 
 
 def ensure_group(cli: click.Group, name: str, help_text: str) -> click.Group:
@@ -433,7 +436,8 @@ def validate(file):
             sim.close()
         note = f"tasks checked against simulator {s.simulator!r}"
     else:
-        note = f"simulator {s.simulator!r} is not installed, task ids not checked"
+        known = ", ".join(registry.names("simulator")) or "none"
+        raise LexibenchError(f"{file}: unknown simulator {s.simulator!r} (installed: {known})")
     click.echo(f"{file}: valid suite {s.name!r} with {len(s.tasks)} tasks ({note})")
 
 
@@ -537,6 +541,10 @@ def main(argv: list[str] | None = None) -> None:
     try:
         cli.main(args=argv, prog_name="lexibench", standalone_mode=False)
     except click.exceptions.Exit as exc:
+        sys.exit(exc.exit_code)
+    except click.UsageError as exc:  # one line, as every other error (the usage is in --help)
+        hint = f" (see `{exc.ctx.command_path} --help`)" if exc.ctx is not None else ""
+        click.echo(f"Error: {exc.format_message()}{hint}", err=True)
         sys.exit(exc.exit_code)
     except click.ClickException as exc:
         exc.show()

@@ -155,3 +155,31 @@ def test_exports_follow_the_plan_not_the_records(suite, tmp_path):
         assert "2 record(s) outside its plan" in r.stderr and r.stderr.count("\n") == 1
     rows = list(csv.DictReader(io.StringIO(before["csv"])))
     assert [row["task"] for row in rows] == ["reach", "grasp"]  # the suite's order
+
+
+@pytest.mark.parametrize("args, fragments", [
+    (["run", "--suite", "tiny", "--backbone", "oracle", "--tasks", ","], ["--tasks", "expected comma-separated"]),
+    (["run", "--suite", "tiny", "--backbone", "oracle", "--bogus"], ["No such option '--bogus'", "--help"]),
+    (["nosuchcommand"], ["No such command"]),
+    (["run", "--suite", "tiny"], ["Missing option '--backbone'"]),
+    (["run", "--suite", "tiny", "--backbone", "oracle", "--workers", "lots"], ["--workers", "positive integer"]),
+])
+def test_usage_errors_are_one_line_and_start_nothing(suite, tmp_path, args, fragments):
+    r = lexibench(*args, "--out", str(tmp_path / "run"), env=suite) if args[0] == "run" and "--bogus" not in args \
+        else lexibench(*args, env=suite)
+    assert r.returncode == 2, (r.stdout, r.stderr)
+    err = r.stderr.strip()
+    assert err.count("\n") == 0 and "Traceback" not in err and not err.startswith("Usage:"), err
+    for f in fragments:
+        assert f in err, (f, err)
+    assert not (tmp_path / "run").exists()
+
+
+def test_validate_refuses_a_suite_whose_simulator_does_not_exist(suite, tmp_path):
+    import yaml
+
+    path = tmp_path / "nosim.yaml"
+    path.write_text(yaml.safe_dump({"name": "nosim", "simulator": "nosuchsim",
+                                    "tasks": [{"name": "a", "sim_task": "A-v0", "split": "seen", "instruction": "a"}]}))
+    r = lexibench("validate", str(path), env=suite)
+    _one_line_error(r, "unknown simulator 'nosuchsim'", "testdouble")

@@ -42,6 +42,24 @@ class _CachedEnv:
         self.resets = 0  # episodes this env has been reset for
 
 
+def _positive_int(name: str, value: Any) -> int:
+    """``value`` as an integer >= 1 (a bool or a fraction is refused), else one error line."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or int(value) != value or value < 1:
+        raise LexibenchError(f"maniskill simulator: {name} must be a positive integer, not {value!r}")
+    return int(value)
+
+
+def _image_size(value: Any) -> int | tuple[int, int]:
+    """The camera resolution: one side or [width, height], each 16..2048 pixels."""
+    sides = [value] if not isinstance(value, (list, tuple)) else list(value)
+    ok = len(sides) in (1, 2) and all(not isinstance(v, bool) and isinstance(v, (int, float)) and int(v) == v
+                                       and 16 <= v <= 2048 for v in sides)
+    if not ok or (isinstance(value, (list, tuple)) and len(sides) != 2):
+        raise LexibenchError(f"maniskill simulator: image_size must be one size or [width, height], each 16..2048 "
+                             f"pixels, not {value!r}")
+    return int(value) if not isinstance(value, (list, tuple)) else (int(sides[0]), int(sides[1]))
+
+
 class ManiSkillSimulator(Simulator):
     """ManiSkill3 backend for keyframe policies (Panda, ``pd_joint_pos``, mplib planner).
 
@@ -96,12 +114,12 @@ class ManiSkillSimulator(Simulator):
             self.cameras = validate_camera_names(cameras)
         except ValueError as exc:
             raise LexibenchError(f"maniskill simulator: {exc}") from None
-        self.image_size = image_size if isinstance(image_size, int) else tuple(int(v) for v in image_size)
+        self.image_size = _image_size(image_size)
         if sim_backend not in ("auto", "cpu", "gpu"):
             raise LexibenchError(f"maniskill simulator: sim_backend must be auto, cpu or gpu, not {sim_backend!r}")
         self.sim_backend_option = sim_backend
         self.num_envs = _resolve_num_envs(sim_backend, num_envs)
-        self.max_steps_per_keyframe = int(max_steps_per_keyframe)
+        self.max_steps_per_keyframe = _positive_int("max_steps_per_keyframe", max_steps_per_keyframe)
         bounds = np.asarray(workspace_bounds, dtype=np.float32)
         if bounds.shape != (2, 3) or np.any(bounds[0] >= bounds[1]):
             raise LexibenchError("maniskill simulator: workspace_bounds must be [[xmin, ymin, zmin], [xmax, ymax, zmax]]")
@@ -109,7 +127,13 @@ class ManiSkillSimulator(Simulator):
         self.record_state = bool(record_state)
         self.compute_point_cloud = bool(point_cloud)
         self.camera_poses = {k: dict(v) for k, v in (camera_poses or {}).items()}
-        self.rrt_planning_time = float(rrt_planning_time)
+        try:
+            self.rrt_planning_time = float(rrt_planning_time)
+        except (TypeError, ValueError):
+            self.rrt_planning_time = float("nan")
+        if not 0.0 < self.rrt_planning_time <= 60.0:
+            raise LexibenchError(f"maniskill simulator: rrt_planning_time must be in (0, 60] seconds, "
+                                 f"not {rrt_planning_time!r}")
         if not isinstance(fresh_scene, bool):
             raise LexibenchError(f"maniskill simulator: fresh_scene must be true or false, not {fresh_scene!r}")
         self.fresh_scene = fresh_scene
@@ -119,9 +143,7 @@ class ManiSkillSimulator(Simulator):
             raise LexibenchError(f"maniskill simulator: video_size must be [width, height], not {video_size!r}") from None
         if len(self.video_size) != 2 or min(self.video_size) < 16 or any(v % 2 for v in self.video_size):
             raise LexibenchError(f"maniskill simulator: video_size must be two even sizes >= 16, not {video_size!r}")
-        if int(video_every) < 1:
-            raise LexibenchError(f"maniskill simulator: video_every must be >= 1, not {video_every!r}")
-        self.video_every = int(video_every)
+        self.video_every = _positive_int("video_every", video_every)
         self._frame_sink: Any = None
         self.frames_rendered = 0  # video frames rendered so far (0 in a run without recording)
         self._envs: dict[str, _CachedEnv] = {}

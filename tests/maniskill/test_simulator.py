@@ -437,3 +437,19 @@ def test_random_policy_episode_runs_through_the_simulator(sim):
         assert all(len(v) == result.sim_steps for v in result.trajectory.values())
         obs = result.observation
         assert obs.keyframe_index == i + 1 and obs.last_status is result.status
+
+
+@pytest.mark.parametrize("option, value, fragment", [
+    ("image_size", -5, "image_size"), ("image_size", [64], "image_size"), ("image_size", 4096, "image_size"),
+    ("image_size", True, "image_size"), ("max_steps_per_keyframe", -1, "max_steps_per_keyframe"),
+    ("max_steps_per_keyframe", 2.5, "max_steps_per_keyframe"), ("rrt_planning_time", 0, "rrt_planning_time"),
+    ("rrt_planning_time", "soon", "rrt_planning_time"), ("video_every", 0, "video_every"),
+])
+def test_out_of_range_options_are_refused_when_the_simulator_is_built(option, value, fragment):
+    from lexibench.errors import LexibenchError
+    from lexibench_plugins.maniskill.simulator import ManiSkillSimulator
+
+    with pytest.raises(LexibenchError, match=fragment) as exc:
+        ManiSkillSimulator(**{option: value})
+    assert "\n" not in str(exc.value)
+    assert ManiSkillSimulator(image_size=[96, 64]).image_size == (96, 64)
