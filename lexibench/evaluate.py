@@ -17,6 +17,9 @@ from .protocol import ArmConfig, RunConfig, pending_items
 from .store import RunStore, environment_info
 from .video import RecordingRequest, mark_items, save_video
 
+#: Record reasons that ``--resume`` runs again (the worker died, the policy did nothing wrong).
+RERUN_REASONS = ("worker_crashed",)
+
 
 def results_root() -> Path:
     """Where run directories go by default: ``$LEXIBENCH_RESULTS`` or ./results."""
@@ -170,7 +173,9 @@ def evaluate(config: RunConfig, run_dir: Path, workers: int = 1, show_progress: 
     plan = config.plan()
     planned = len(plan) * len(config.arms)
     done = store.existing_records(config.to_dict(), config.digest())
-    items = mark_items(config, pending_items(config, [(r["arm"], r["key"]) for r in done]), recording)
+    # an episode lost to a dead worker is an infrastructure failure, not a policy's: it runs again
+    finished = [(r["arm"], r["key"]) for r in done if r.get("reason") not in RERUN_REASONS]
+    items = mark_items(config, pending_items(config, finished), recording)
     executor = executor or make_executor(workers)
     ran = 0
     status = "interrupted"
@@ -179,7 +184,7 @@ def evaluate(config: RunConfig, run_dir: Path, workers: int = 1, show_progress: 
             executor.start(config, len(items))  # builds everything before anything is written
         done = store.open(config.to_dict(), config.digest(), planned, {
             "environment": environment_info(), "plugins": plugin_provenance(registry), "workers": workers,
-        })
+        }, rerun_reasons=RERUN_REASONS)
         planned_per_task: dict[str, int] = {}
         for k in plan:
             planned_per_task[k.task] = planned_per_task.get(k.task, 0) + len(config.arms)

@@ -5,8 +5,10 @@ plan. :meth:`Executor.start` builds everything before the driver writes anything
 bad option or a missing checkpoint fails with one line and leaves no run directory
 behind. Only the driver (the caller iterating over :meth:`Executor.run`) writes records
 and shows progress. A worker process that dies (a segfault in native code, the OOM
-killer) costs only the episode it was running, recorded as ``worker_crashed``; the rest
-of its shard goes to another worker, and a new worker takes its place.
+killer) costs nothing but time: a new worker takes its place, the rest of its shard goes to
+another worker, and the episode it was running is tried again, alone, on a fresh worker, up
+to :data:`CRASH_RETRIES` times; only an episode that keeps killing its workers is recorded
+as ``worker_crashed``, and ``--resume`` runs those again.
 """
 
 from __future__ import annotations
@@ -109,13 +111,24 @@ class EpisodeWorker:
             self.sim.close()
 
 
-def crash_record(config: RunConfig, item: WorkItem, worker: int, error: str) -> dict[str, Any]:
-    """The record of an episode whose worker died under it (reason ``worker_crashed``)."""
+#: How often an episode whose worker died is tried again on a fresh worker before it is
+#: recorded as ``worker_crashed`` (which ``--resume`` then runs again).
+CRASH_RETRIES = 2
+
+
+def crash_record(config: RunConfig, item: WorkItem, worker: int, error: str, attempts: int = 1) -> dict[str, Any]:
+    """The record of an episode whose worker died under it (reason ``worker_crashed``), with
+    the fields every record has (instruction and variation as the episode would have had)."""
+    from .protocol import variation_index
+
+    task = config.suite.task(item.key.task)
+    env_seed = config.env_seed(item.key)
+    variation = variation_index(env_seed, 1 + len(task.variations))
     return {
         "arm": item.arm, "key": str(item.key), "task": item.key.task, "seed": item.key.seed,
-        "episode": item.key.episode, "split": config.suite.task(item.key.task).split,
-        "env_seed": config.env_seed(item.key), "success": False, "reason": "worker_crashed",
-        "error": error, "keyframes": 0, "sim_steps": 0, "steps": [],
+        "episode": item.key.episode, "split": task.split, "env_seed": env_seed, "variation": variation,
+        "instruction": task.instruction_for(variation), "success": False, "reason": "worker_crashed",
+        "error": error, "attempts": int(attempts), "keyframes": 0, "sim_steps": 0, "steps": [],
         "wall_time_s": 0.0, "policy_time_s": 0.0, "sim_time_s": 0.0, "worker": worker,
     }
 
@@ -220,6 +233,7 @@ class ProcessPoolExecutor(Executor):
         self.conns: dict[int, Any] = {}
         self.idle: list[int] = []
         self._next_wid = 0
+        self.crashes: dict[tuple[str, str], int] = {}  # (arm, key) -> workers it took down
 
     def _spawn(self) -> int:
         parent, child = self.ctx.Pipe()
@@ -310,9 +324,17 @@ class ProcessPoolExecutor(Executor):
         if not held:
             return None
         item, rest = held[0], held[1:]
+        ident = (item.arm, str(item.key))
+        self.crashes[ident] = self.crashes.get(ident, 0) + 1
+        if self.crashes[ident] <= CRASH_RETRIES:  # tried again on a fresh worker, alone
+            if rest:
+                pending.insert(0, rest)
+            pending.insert(0, [item])
+            return None
         if rest:
             pending.insert(0, rest)
-        return crash_record(self.config, item, wid, f"worker process exited with code {p.exitcode}")
+        return crash_record(self.config, item, wid, f"worker process exited with code {p.exitcode}",
+                            attempts=self.crashes[ident])
 
     def shutdown(self) -> None:
         for wid, p in self.procs.items():

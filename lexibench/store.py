@@ -154,10 +154,15 @@ class RunStore:
             )
         return read_records(self.episodes_path)
 
-    def open(self, config: dict[str, Any], digest: str, planned: int, extra: dict[str, Any]) -> list[dict[str, Any]]:
+    def open(self, config: dict[str, Any], digest: str, planned: int, extra: dict[str, Any],
+             rerun_reasons: tuple[str, ...] = ()) -> list[dict[str, Any]]:
         """Create the run, or reopen it for resuming; returns the records already complete.
 
-        Reopening refuses a configuration whose digest differs from the stored one.
+        Reopening refuses a configuration whose digest differs from the stored one. Records
+        whose ``reason`` is in ``rerun_reasons`` (infrastructure failures such as
+        ``worker_crashed``, not outcomes of the policy) are taken out of ``episodes.jsonl``
+        (rewritten atomically) so that those episodes run again; the manifest counts them in
+        ``rerun``.
         """
         self.path.mkdir(parents=True, exist_ok=True)
         self._lock = open(self.path / LOCK, "w")
@@ -172,6 +177,14 @@ class RunStore:
             self._truncate_partial_line()
             self.manifest = load_manifest(self.path)
             self.manifest.setdefault("resumed_at", []).append(now())
+            again = [r for r in records if r.get("reason") in rerun_reasons]
+            if again:
+                records = [r for r in records if r.get("reason") not in rerun_reasons]
+                text = "".join(json.dumps(r, separators=(",", ":"), default=str) + "\n" for r in records)
+                atomic.write_text(self.episodes_path, text, fsync=True)
+                rerun = self.manifest.setdefault("rerun", {})
+                for r in again:
+                    rerun[r["reason"]] = rerun.get(r["reason"], 0) + 1
         else:
             self.manifest = {
                 "lexibench_run": 1,

@@ -94,6 +94,38 @@ def test_a_crashed_worker_loses_only_its_episode(td_env, tmp_path):
     assert len(recs) == 24 and len({x["key"] for x in recs}) == 24
     crashed = [x for x in recs if x["reason"] == "worker_crashed"]
     assert crashed and all(x["env_seed"] % 5 == 0 for x in crashed)
+    # tried on fresh workers before it was recorded, and recorded with every field a record has
+    fields = set(next(x for x in recs if x["reason"] != "worker_crashed"))
+    assert all(x["attempts"] == 3 and fields <= set(x) for x in crashed), (fields, crashed[0])
+    assert all(x["instruction"] and isinstance(x["variation"], int) for x in crashed)
+    # --resume runs the crashed episodes again: the table equals an undisturbed run's
+    env = {**td_env, "TESTDOUBLE_NO_CRASH": "1"}
+    r = lexibench("run", "--suite", "tiny", "--backbone", "oracle", "--backbone-option", "crash_every=5",
+                  "--workers", "2", "--out", str(out), "--quiet", "--resume", env=env)
+    assert r.returncode == 0, r.stderr
+    resumed = _records(out)
+    assert len(resumed) == 24 and not [x for x in resumed if x["reason"] == "worker_crashed"]
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["rerun"] == {"worker_crashed": len(crashed)} and manifest["completed"] == 24
+    clean = tmp_path / "clean"
+    r = lexibench("run", "--suite", "tiny", "--backbone", "oracle", "--out", str(clean), "--quiet", env=td_env)
+    assert r.returncode == 0, r.stderr
+    same = ("key", "success", "reason", "keyframes", "env_seed", "variation", "instruction")
+    assert [{k: x[k] for k in same} for x in _strip(resumed)] == [{k: x[k] for k in same} for x in _strip(_records(clean))]
+
+
+def test_a_transient_worker_crash_is_retried_and_costs_nothing(td_env, tmp_path):
+    write_suite(tmp_path / "suites")
+    markers = tmp_path / "markers"
+    markers.mkdir()
+    out = tmp_path / "run"
+    r = lexibench("run", "--suite", "tiny", "--backbone", "oracle", "--backbone-option", "crash_every=5",
+                  "--backbone-option", f"crash_once_dir={markers}", "--workers", "2", "--out", str(out), "--quiet",
+                  env=td_env)
+    assert r.returncode == 0, r.stderr
+    recs = _records(out)
+    assert any(markers.iterdir())  # workers did die
+    assert len(recs) == 24 and not [x for x in recs if x["reason"] == "worker_crashed"]
 
 
 def test_resume_after_sigkill_loses_and_duplicates_nothing(td_env, tmp_path):
