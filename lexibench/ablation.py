@@ -93,7 +93,7 @@ def parse_ablation(data: Any, source: str, default_backbone: str | None = None,
 
 
 def load_ablation(path: str, default_backbone: str | None = None) -> Ablation:
-    """Load an ablation file (or a name under ``suites/ablations/``)."""
+    """Load an ablation file (or a name under ``lexibench/suites/ablations/``)."""
     from .suite import suite_dirs
 
     p = Path(path)
@@ -104,7 +104,7 @@ def load_ablation(path: str, default_backbone: str | None = None) -> Ablation:
                 p = cand
                 break
         else:
-            raise SuiteError(f"unknown ablation {path!r} (give a YAML file or a name in suites/ablations/)")
+            raise SuiteError(f"unknown ablation {path!r} (give a YAML file or a name in lexibench/suites/ablations/)")
     try:
         data = yaml.safe_load(p.read_text())
     except yaml.YAMLError as exc:

@@ -147,7 +147,7 @@ def cli() -> None:
 
 def _run_common(f):
     for opt in reversed([
-        click.option("--suite", "suite_name", required=True, help="Suite name (suites/NAME.yaml) or path."),
+        click.option("--suite", "suite_name", required=True, help="Suite name (lexibench/suites/NAME.yaml, ./suites/ or $LEXIBENCH_SUITE_PATH) or path."),
         click.option("--seeds", callback=_seeds, help="Comma-separated seeds (default: the suite's, 0,1,2)."),
         click.option("--episodes", type=click.IntRange(min=1), help="Episodes per task and seed (default: the suite's, 25)."),
         click.option("--tasks", "task_names", callback=_tasks, help="Comma-separated subset of the suite's tasks."),
@@ -254,7 +254,7 @@ def run(suite_name, seeds, episodes, task_names, workers, executor_kind, address
 @cli.command()
 @_run_common
 @click.option("--ablation", "ablation_name", default="table2", show_default=True,
-              help="Ablation file or name in suites/ablations/ (table2: the paper's module ablation).")
+              help="Ablation file or name in lexibench/suites/ablations/ (table2: the paper's module ablation).")
 @click.option("--backbone", default=None, help="Backbone for arms that do not name one.")
 @click.option("--codebook-sizes", is_flag=True, help="Also the codebook-size arms (x0.25, x0.5, x2; x1 is the full arm).")
 @click.option("--monitor-errors", callback=_rates, metavar="RATES",
@@ -306,7 +306,7 @@ def _tables(runs, baseline):
 @cli.command()
 @click.argument("runs", nargs=-1, type=click.Path())
 @click.option("--baseline", help="Compare every method against this one (default: each lexicon arm against its backbone).")
-@click.option("--reference", "references", multiple=True, help="Also print a published reference table (suites/references/NAME.yaml).")
+@click.option("--reference", "references", multiple=True, help="Also print a published reference table (lexibench/suites/references/NAME.yaml).")
 @click.option("--markdown", is_flag=True, help="Markdown instead of plain text.")
 def table(runs, baseline, references, markdown):
     """Print the main table (Unseen/Seen/Overall with gains) and the per-task tables."""

@@ -1,4 +1,4 @@
-"""Published reference numbers (``suites/references/*.yaml``), printed beside a run.
+"""Published reference numbers (``lexibench/suites/references/*.yaml``), printed beside a run.
 
 These are the paper's RLBench numbers, transcribed; lexibench did not produce them, and
 its ManiSkill counterparts of the tasks are not the RLBench tasks, so they are shown as a
@@ -18,7 +18,7 @@ from .suite import suite_dirs
 
 
 def reference_files() -> dict[str, Path]:
-    """Reference name -> file, from every suites/references/ directory."""
+    """Reference name -> file, from every lexibench/suites/references/ directory."""
     found: dict[str, Path] = {}
     for d in suite_dirs():
         for f in sorted((d / "references").glob("*.yaml")):

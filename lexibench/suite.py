@@ -199,11 +199,19 @@ def load_suite_file(path: str | os.PathLike) -> Suite:
     return parse_suite(data, str(p))
 
 
+def shipped_suites() -> Path:
+    """The folder of the suites (with ``references/`` and ``ablations/``) shipped as package data."""
+    from importlib.resources import files
+
+    return Path(str(files("lexibench") / "suites"))
+
+
 def suite_dirs() -> list[Path]:
-    """Where suites are looked up by name: ``$LEXIBENCH_SUITE_PATH``, ./suites, the repo's suites/."""
+    """Where suites are looked up by name: ``$LEXIBENCH_SUITE_PATH``, ./suites, then the suites
+    shipped with the package (``lexibench/suites``, read through importlib.resources)."""
     dirs = [Path(d) for d in os.environ.get("LEXIBENCH_SUITE_PATH", "").split(os.pathsep) if d]
     dirs.append(Path.cwd() / "suites")
-    dirs.append(Path(__file__).resolve().parent.parent / "suites")
+    dirs.append(shipped_suites())
     out: list[Path] = []
     for d in dirs:
         if d.is_dir() and d.resolve() not in [o.resolve() for o in out]:

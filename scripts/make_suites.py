@@ -1,6 +1,6 @@
 """Writes the protocol suites from one table, so seen/unseen/rlbench26 cannot drift apart.
 
-    python scripts/make_suites.py            # rewrites suites/{rlbench26,seen,unseen,atomaction}.yaml
+    python scripts/make_suites.py            # rewrites lexibench/suites/{rlbench26,seen,unseen,atomaction}.yaml
 
 The task split and the unseen groups are the paper's (Appendix "Simulation Setup",
 Table "Simulation task groups"). Instructions come from the task library (each task's
@@ -106,7 +106,7 @@ def main() -> None:
 
     load_all()
     library = {k for k, v in TASKS.items() if v.unavailable is None and v.expert is not None}
-    root = Path(__file__).resolve().parent.parent / "suites"
+    root = Path(__file__).resolve().parent.parent / "lexibench" / "suites"
     missing = write(root / "rlbench26.yaml", "rlbench26",
                     "the paper's protocol: 18 seen + 8 policy-unseen tasks (ManiSkill counterparts), "
                     "3 seeds x 25 episodes", tasks(SEEN, "seen") + tasks(UNSEEN, "unseen"), library)

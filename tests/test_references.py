@@ -1,6 +1,6 @@
 """Consistency checks for the published LexiconVLA reference tables.
 
-The YAML files in suites/references/ are hand transcriptions of the paper's
+The YAML files in lexibench/suites/references/ are hand transcriptions of the paper's
 result tables (published RLBench numbers, not lexibench output). These tests
 check their schema and cross-check the tables against each other, which
 catches most transcription errors.  No exceptions were needed: every
@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-REF_DIR = Path(__file__).resolve().parents[1] / "suites" / "references"
+REF_DIR = Path(__file__).resolve().parents[1] / "lexibench" / "suites" / "references"
 REF_FILES = sorted(REF_DIR.glob("*.yaml"))
 
 KINDS = {"main", "ablation", "per_task", "diagnostic"}

@@ -10,7 +10,7 @@ evaluation seeds x episodes.
   the paper gives in GPU hours; here they are step counts sized for a GPU machine.
 - ``quick``: sized for a 2-core CPU running the 26-task protocol in about one to two hours
   (the 20 shared demos per task are enough; one seed x 5 episodes).
-- ``smoke``: the smoke suite (``suites/smoke.yaml``, three tasks) end to end, artifacts
+- ``smoke``: the smoke suite (``lexibench/suites/smoke.yaml``, three tasks) end to end, artifacts
   included, in minutes: a handful of demos and training steps. Its numbers say the pipeline
   runs, not how well LexiconVLA works.
 
