@@ -10,7 +10,7 @@ accuracy, and the median position error per keyframe index. A model that cannot 
 own training samples points at a pipeline defect; one that fits them but not held-out
 demos needs more demos, augmentation or steps.
 
-    nice -n 10 .venv/bin/python benchmarks/diagnose_fit.py --backbone rvt --demos /work/data/demos/atomaction \\
+    nice -n 10 .venv/bin/python benchmarks/diagnose_fit.py --backbone rvt --demos DEMOS \\
         --tasks pick_cube --steps 1000 [--no-augment] [--option resolution=48] [--json out.json]
 
 With ``--checkpoint DIR`` it trains nothing: it loads a ``lexibench train policy`` checkpoint
@@ -18,7 +18,7 @@ and reports the same measures, per task too, on the samples of ``--tasks`` (defa
 task with a demo file in ``--demos``; the checkpoint trained on all of them, so this is its
 fit, not generalisation), e.g. to see which head of an under-performing policy is short:
 
-    .venv/bin/python benchmarks/diagnose_fit.py --checkpoint /work/data/peract --demos /work/data/demos/atomaction
+    .venv/bin/python benchmarks/diagnose_fit.py --checkpoint CKPT --demos DEMOS
 """
 
 from __future__ import annotations

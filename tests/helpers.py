@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -27,3 +28,17 @@ def lexibench(*args: str, env=None, timeout: float = 120, cwd=None) -> subproces
     """Run the real command line in a subprocess."""
     return subprocess.run([sys.executable, "-m", "lexibench", *args], env=env, capture_output=True, text=True,
                           timeout=timeout, cwd=cwd)
+
+
+def real_demos(tmp_path_factory) -> Path:
+    """Real expert demos of ``close_drawer`` (2): ``$LEXIBENCH_ATOMACTION_DEMOS`` when set,
+    else collected here with the scripted expert (about half a minute)."""
+    env = os.environ.get("LEXIBENCH_ATOMACTION_DEMOS")
+    if env:
+        return Path(env)
+    out = tmp_path_factory.mktemp("demos")
+    r = subprocess.run([sys.executable, "-m", "lexibench", "demos", "collect", "--suite", "atomaction", "--task",
+                        "close_drawer", "--per-task", "2", "--out", str(out)], capture_output=True, text=True,
+                       timeout=900)
+    assert r.returncode == 0, r.stderr[-2000:]
+    return out

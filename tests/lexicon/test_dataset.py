@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from pathlib import Path
 
 import numpy as np
@@ -512,12 +511,15 @@ def test_train_codebook_on_the_dataset(built, tmp_path):
     assert (tmp_path / "ckpt" / "checkpoint.json").is_file()
 
 
-REAL_DEMOS = Path(os.environ.get("LEXIBENCH_ATOMACTION_DEMOS", "/work/data/demos/atomaction"))
+@pytest.fixture(scope="module")
+def real_demos_dir(tmp_path_factory):
+    from ..helpers import real_demos
+
+    return real_demos(tmp_path_factory)
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(not (REAL_DEMOS / "close_drawer.h5").is_file(), reason="no real AtomAction demos here")
-def test_build_from_real_demos(tmp_path):
+def test_build_from_real_demos(tmp_path, real_demos_dir):
     """Two real demos of one task go through the whole build (real segmenter, images, stats)."""
     import shutil
 
@@ -526,8 +528,8 @@ def test_build_from_real_demos(tmp_path):
 
     demos = tmp_path / "demos"
     demos.mkdir()
-    shutil.copy(REAL_DEMOS / "close_drawer.h5", demos)
-    shutil.copy(REAL_DEMOS / "close_drawer.json", demos)
+    shutil.copy(real_demos_dir / "close_drawer.h5", demos)
+    shutil.copy(real_demos_dir / "close_drawer.json", demos)
     m = build_dataset(tmp_path / "ds", suite="atomaction", demos_dir=demos, per_task=2, describer="templates",
                       log=lambda s: None)
     assert m["counts"]["demos"] == 2 and m["counts"]["samples"] > 0

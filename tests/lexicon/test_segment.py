@@ -8,7 +8,6 @@ and rotates with the seventh, gripper and contact signals are set per frame.
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 
 import numpy as np
@@ -413,14 +412,12 @@ def test_segment_eval_command(tmp_path):
     assert r.returncode != 0 and "no such demo file" in r.stderr and "Traceback" not in r.stderr
 
 
-REAL_DEMOS = Path(os.environ.get("LEXIBENCH_ATOMACTION_DEMOS", "/work/data/demos/atomaction"))
-
-
 @pytest.mark.slow
-def test_segment_eval_on_real_demos(tmp_path):
-    files = sorted(REAL_DEMOS.glob("*.h5"))[:2] if REAL_DEMOS.is_dir() else []
-    if not files:
-        pytest.skip(f"no collected AtomAction demos under {REAL_DEMOS}")
+def test_segment_eval_on_real_demos(tmp_path, tmp_path_factory):
+    from ..helpers import real_demos
+
+    files = sorted(real_demos(tmp_path_factory).glob("*.h5"))[:2]
+    assert files
     for f in files:
         out = tmp_path / f"{f.stem}.json"
         r = lexibench("dataset", "segment-eval", "--demos", str(f), "--json", str(out), timeout=300)
