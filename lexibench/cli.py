@@ -416,6 +416,33 @@ def suites_show(name, render_dir, backbone, image_size):
 
 
 @cli.command()
+@click.option("--suite", "suite_name", default="smoke", show_default=True,
+              help="Suite whose simulator (and simulator options) to describe.")
+@click.option("--sim-option", "sim_options", multiple=True, callback=_options, metavar="KEY=VALUE",
+              help="Simulator option (repeatable), overriding the suite's.")
+@click.option("--json", "as_json", is_flag=True, help="JSON instead of YAML.")
+def spec(suite_name, sim_options, as_json):
+    """Print the observation and action spec a policy works with (shapes, dtypes, units, frames)."""
+    from .plugins import get_registry
+    from .suite import resolve_suite
+
+    s = resolve_suite(suite_name)
+    registry = get_registry()
+    sim = registry.build("simulator", s.simulator, **{**s.simulator_options, **sim_options})
+    try:
+        data = sim.spec()
+    finally:
+        sim.close()
+    if data is None:
+        raise LexibenchError(f"simulator {s.simulator!r} publishes no spec")
+    if as_json:
+        click.echo(json.dumps(data, indent=2))
+    else:
+        click.echo(yaml.safe_dump(data, sort_keys=False, width=110, allow_unicode=True,
+                                  default_flow_style=None).rstrip())
+
+
+@cli.command()
 @click.argument("file", type=click.Path(dir_okay=False))
 def validate(file):
     """Check a suite file (and, if its simulator is installed, that it knows every task)."""

@@ -53,8 +53,10 @@ class EpisodeWorker:
             self.tasks = {t.name: t for t in config.task_specs()}
             for task in self.tasks.values():
                 self.sim.validate_task(task)
+            spec = self.sim.spec()
             for arm in config.arms:
                 self.policies[arm.name] = build_policy(registry, arm)
+                self.policies[arm.name].bind_spec(spec)
         except BaseException:
             self.close()
             raise

@@ -166,6 +166,14 @@ class Simulator(ABC):
     def validate_task(self, task: TaskSpec) -> None:
         """Raise :class:`lexibench.errors.LexibenchError` if the task cannot be built."""
 
+    def spec(self) -> dict[str, Any] | None:
+        """What goes in and out, machine-readable (as gymnasium's observation and action
+        spaces): ``{"observation": {field: {...}}, "action": {field: {...}}, "execution":
+        {...}}``, each field with its shape, dtype, unit, frame and range where they apply.
+        ``lexibench spec`` prints it; every policy gets it before its first episode
+        (:meth:`Policy.bind_spec`). None: the simulator publishes none."""
+        return None
+
     @abstractmethod
     def reset(self, task: TaskSpec, env_seed: int, instruction: str) -> Observation:
         """Build (or reuse) the task's scene, reset it with ``env_seed`` and observe."""
@@ -225,6 +233,11 @@ class Policy(ABC):
     def describe(self) -> dict[str, Any]:
         """Configuration and provenance to store in the run manifest (JSON-serialisable)."""
         return {}
+
+    def bind_spec(self, spec: dict[str, Any] | None) -> None:
+        """Receive the simulator's :meth:`Simulator.spec` once, before the first episode (the
+        default keeps it as ``self.spec``); a policy may check that it can act on it."""
+        self.spec = spec
 
     def close(self) -> None:
         """Release resources."""

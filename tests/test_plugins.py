@@ -87,3 +87,21 @@ def test_a_plugin_whose_hook_raises_is_skipped_with_a_warning(monkeypatch, capsy
     assert reg.names("backbone") == [] and reg.names("simulator") == ["sim"]
     assert "broken" in reg.failed and "ImportError" in reg.failed["broken"]
     assert "plugin 'broken' failed in register_backbones" in capsys.readouterr().err
+
+
+def test_every_policy_gets_the_simulators_spec_before_its_first_episode(td_env, tmp_path):
+    from lexibench.executors import EpisodeWorker
+    from lexibench.plugins import get_registry
+    from lexibench.protocol import ArmConfig, RunConfig
+    from lexibench.suite import load_suite_file
+
+    from .helpers import write_suite
+
+    suite = load_suite_file(write_suite(tmp_path / "suites"))
+    config = RunConfig(suite=suite, seeds=(0,), episodes=1, arms=[ArmConfig("oracle", "oracle")],
+                       simulator="testdouble", simulator_options={"reach": 0.7})
+    worker = EpisodeWorker(config, get_registry(refresh=True))
+    try:
+        assert worker.policies["oracle"].spec["execution"] == {"reach": 0.7}
+    finally:
+        worker.close()

@@ -251,6 +251,11 @@ class LexiconVLAPolicy(Policy):
         return SubtaskCodes(g_idx, d_idx, g_code, d_codes, key=key, step=step)
 
     # ------------------------------------------------------------- provenance
+    def bind_spec(self, spec: dict[str, Any] | None) -> None:
+        """Keep the simulator's spec and hand it to the wrapped backbone."""
+        super().bind_spec(spec)
+        self.backbone.bind_spec(spec)
+
     def describe(self) -> dict[str, Any]:
         """Wrapper, scheduler, planner, retriever and backbone configuration for the manifest."""
         retr = self.retriever

@@ -489,6 +489,12 @@ class ManiSkillSimulator(Simulator):
         """Keyframes executed since the last reset."""
         return self._keyframe
 
+    def spec(self) -> dict[str, Any]:
+        """The observation and action spec of this simulator's options (:mod:`.spec`)."""
+        from .spec import simulator_spec
+
+        return simulator_spec(self)
+
     def describe(self) -> dict[str, Any]:
         """Configuration for the run manifest (``num_envs`` only where batching is on)."""
         batched = {"num_envs": self.num_envs} if self.num_envs > 1 else {}
