@@ -15,7 +15,7 @@ import numpy as np
 
 from .errors import LexibenchError
 from .executors import build_policy
-from .interfaces import EpisodeContext, ExecutionStatus, Observation
+from .interfaces import EpisodeContext, ExecutionStatus, Observation, context_for
 from .plugins import get_registry
 from .protocol import ArmConfig, EpisodeKey, derive_env_seed, variation_index
 from .suite import Suite
@@ -47,8 +47,8 @@ def render_gallery(suite: Suite, out: Path, backbone: str = "expert", sim_option
             instruction = task.instruction_for(variation_index(env_seed, 1 + len(task.variations)))
             obs = sim.reset(task, env_seed, instruction)
             start, last = _frame(obs), obs
-            policy.reset(EpisodeContext(task, obs.instruction or instruction, env_seed, str(key),
-                                        task.max_keyframes, sim if policy.privileged else None))
+            policy.reset(context_for(policy, EpisodeContext(task, obs.instruction or instruction, env_seed, str(key),
+                                                            task.max_keyframes, sim)))
             success, k = False, 0
             for k in range(1, task.max_keyframes + 1):
                 result = sim.step(policy.act(last))

@@ -135,7 +135,11 @@ class EpisodeContext:
     """What a policy is told when an episode starts.
 
     ``simulator`` is set only for policies that declare ``privileged = True`` (scripted
-    experts); a learned policy never receives it and sees only its observations.
+    experts); a learned policy never receives it and sees only its observations. The task's
+    identity (``task.name``, ``task.sim_task``, its split, category and wordings, and the
+    task in ``episode_key``) reaches only policies that declare ``privileged`` or
+    ``sees_task``; every other policy gets :func:`public_context`: the episode's
+    instruction, env seed, keyframe budget and an opaque episode id.
     """
 
     task: TaskSpec
@@ -144,6 +148,32 @@ class EpisodeContext:
     episode_key: str
     max_keyframes: int
     simulator: "Simulator | None" = None
+
+
+def public_context(context: EpisodeContext) -> EpisodeContext:
+    """``context`` without anything that identifies the task beyond the instruction: a blank
+    task (no name, simulator id, split, category, wordings or options; the keyframe budget
+    stays), an opaque ``episode_key`` (a hash, unique per episode) and no simulator."""
+    import dataclasses
+    import hashlib
+
+    blank = dataclasses.replace(context.task, name="", sim_task="", split="", category="", instruction="",
+                                variations=(), options={})
+    opaque = hashlib.sha256(f"lexibench-episode|{context.episode_key}".encode()).hexdigest()[:16]
+    return dataclasses.replace(context, task=blank, episode_key=opaque, simulator=None)
+
+
+def context_for(policy: "Policy", context: EpisodeContext) -> EpisodeContext:
+    """What ``policy`` may be told: the whole context for a privileged policy, the task's
+    identity without the simulator for one that declares ``sees_task``, else
+    :func:`public_context`."""
+    import dataclasses
+
+    if getattr(policy, "privileged", False):
+        return context
+    if getattr(policy, "sees_task", False):
+        return dataclasses.replace(context, simulator=None)
+    return public_context(context)
 
 
 class Simulator(ABC):
@@ -222,6 +252,9 @@ class Policy(ABC):
 
     #: Whether the policy needs privileged simulator state (scripted experts only).
     privileged: ClassVar[bool] = False
+    #: Whether the policy needs the task's identity (its name and simulator id), e.g. a
+    #: wrapper whose planner reads the task library; a learned policy must not.
+    sees_task: ClassVar[bool] = False
 
     def reset(self, context: EpisodeContext) -> None:
         """Start a new episode."""
@@ -286,6 +319,13 @@ class MonitorDecision:
 
 class Planner(ABC):
     """PLAN and MONITOR: decompose a task into atomic subtasks and judge their progress."""
+
+    #: Whether the planner reads the simulator's privileged state (a wrapper around it is
+    #: then ``privileged``; only the planner receives the simulator).
+    needs_simulator: ClassVar[bool] = False
+    #: Whether the planner needs the task's identity (its name or simulator id, e.g. to read
+    #: a task library); a wrapper around it then declares ``sees_task``.
+    needs_task: ClassVar[bool] = False
 
     @abstractmethod
     def plan(self, instruction: str, observation: Observation, context: Mapping[str, Any]) -> list[Subtask]:

@@ -19,7 +19,7 @@ import time
 import traceback
 from typing import Any, Sequence
 
-from .interfaces import (EpisodeContext, ExecutionStatus, KeyframeAction, Observation, Policy, Simulator,
+from .interfaces import (EpisodeContext, ExecutionStatus, context_for, KeyframeAction, Observation, Policy, Simulator,
                          StepResult, TaskSpec)
 from .protocol import EpisodeKey, variation_index
 
@@ -64,9 +64,9 @@ class _Episode:
         self.obs = obs
         self.instruction = obs.instruction or self.instruction
         self.record["instruction"] = self.instruction
-        return EpisodeContext(task=self.task, instruction=self.instruction, env_seed=self.env_seed,
-                              episode_key=str(self.key), max_keyframes=self.task.max_keyframes,
-                              simulator=sim if policy.privileged else None)
+        return context_for(policy, EpisodeContext(
+            task=self.task, instruction=self.instruction, env_seed=self.env_seed, episode_key=str(self.key),
+            max_keyframes=self.task.max_keyframes, simulator=sim))
 
     def step(self, action: KeyframeAction, result: StepResult) -> None:
         """Record one executed keyframe; ends the episode on success or an unreachable pose."""

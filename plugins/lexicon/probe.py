@@ -46,7 +46,7 @@ import numpy as np
 from lexibench import atomic
 from lexibench.errors import LexibenchError
 from lexibench.interfaces import (EpisodeContext, ExecutionStatus, KeyframeAction, Observation, Policy, Subtask,
-                                  TaskSpec)
+                                  TaskSpec, context_for)
 
 #: The paper's seven probe tasks.
 PROBE_TASKS = ("reach_and_drag", "open_drawer", "place_wine_at_rack_location", "sweep_to_dustpan_of_size",
@@ -212,9 +212,9 @@ def run_atomic(sim: Any, policy: Policy, task: TaskSpec, demo: Any, segment: int
         rec["seconds"] = time.perf_counter() - t0
         return rec
     obs = dataclasses.replace(sim.observe(last_status=None), instruction=instruction)
-    context = EpisodeContext(task=task, instruction=instruction, env_seed=int(demo.env_seed),
-                             episode_key=f"{task.name}/probe/{segment}", max_keyframes=budget,
-                             simulator=sim if policy.privileged else None)
+    context = context_for(policy, EpisodeContext(task=task, instruction=instruction, env_seed=int(demo.env_seed),
+                                                 episode_key=f"{task.name}/probe/{segment}", max_keyframes=budget,
+                                                 simulator=sim))
     subtask = Subtask(instruction=instruction, action=demo.phases[segment], object=demo.objects[segment])
     if hasattr(policy, "reset_subtask"):  # LexiconVLA: a one-subtask plan, codes retrieved for it
         policy.reset_subtask(context, subtask)

@@ -29,9 +29,11 @@ codes is withheld: None, and no global-code history without the global codebook)
 of :class:`~.scheduler.SchedulerConfig` (e.g. ``max_calls``) may be overridden too.
 
 Privilege: a planner with ``needs_simulator = True`` (the privileged monitor) makes this
-policy privileged so that the runner hands over the simulator, but only the planner
-receives it: the backbone is reset with a context whose ``simulator`` is None and sees
-nothing but its observations.
+policy privileged so that the runner hands over the simulator, and a planner with
+``needs_task = True`` (one that reads the task library by the task's name or simulator id)
+makes it ``sees_task``; only the planner receives either: the backbone is reset with
+:func:`lexibench.interfaces.context_for` (for a learned backbone the public context: no
+simulator, no task identity) and sees nothing but its observations.
 """
 
 from __future__ import annotations
@@ -43,7 +45,8 @@ from typing import Any, Callable, Mapping
 import numpy as np
 
 from lexibench.errors import LexibenchError
-from lexibench.interfaces import EpisodeContext, KeyframeAction, Observation, Planner, Policy, Subtask, Wrapper
+from lexibench.interfaces import (EpisodeContext, KeyframeAction, Observation, Planner, Policy, Subtask, Wrapper,
+                                  context_for)
 
 from .scheduler import Scheduler, SchedulerConfig
 
@@ -149,6 +152,7 @@ class LexiconVLAPolicy(Policy):
         self._atom_scheduler = Scheduler(None, SchedulerConfig.from_options({**opts, "monitoring": False}))
         self._fixed_plan: list[Subtask] | None = None
         self.privileged = bool(getattr(self.planner, "needs_simulator", False))
+        self.sees_task = bool(getattr(self.planner, "needs_task", False))
         self._route = _conditioning_route(backbone)
         self._uses_injector = self._route != "instruction"
         self._context: EpisodeContext | None = None
@@ -163,7 +167,7 @@ class LexiconVLAPolicy(Policy):
         """Start an episode: the backbone never sees the simulator; codes and history are cleared."""
         self._context = context
         self.scheduler, self._fixed_plan = self._planned_scheduler, None
-        self.backbone.reset(dataclasses.replace(context, simulator=None))
+        self.backbone.reset(context_for(self.backbone, dataclasses.replace(context, simulator=None)))
         if self.planner is not None:
             self.planner.reset(context if self.privileged else dataclasses.replace(context, simulator=None))
         self._started = False

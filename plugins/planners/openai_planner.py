@@ -61,6 +61,7 @@ class OpenAIPlanner(Planner):
     """PLAN + MONITOR via chat completions (see the module docstring)."""
 
     needs_simulator = False
+    needs_task = True  # reads the task library by the task's name or simulator id (see the module docstring)
 
     def __init__(self, base_url: str | None = None, model: str | None = None, api_key: str | None = None,
                  timeout: float = 30.0, retries: int = 2, backoff: float = 0.5, temperature: float = 0.0,

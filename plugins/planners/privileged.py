@@ -47,6 +47,7 @@ class PrivilegedPlanner(ReferencePlanner):
     """Reference PLAN from the live env + MONITOR from phase-completion predicates (privileged)."""
 
     needs_simulator = True
+    needs_task = True  # reads the task library by the task's name or simulator id (see the module docstring)
 
     def __init__(self, error_rate: float = 0.0, seed: int = 0, phrasings: str | None = None, style: str = "short"):
         super().__init__(phrasings=phrasings, style=style)

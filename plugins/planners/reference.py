@@ -280,6 +280,7 @@ class ReferencePlanner(Planner):
     """
 
     needs_simulator = False
+    needs_task = True  # reads the task library by the task's name or simulator id (see the module docstring)
 
     def __init__(self, phrasings: str | None = None, style: str = "short", keyframes_per_subtask: int = 1,
                  prior: str = "reference", grasp_check: bool = False, empty_grip_width: float = EMPTY_GRIP_WIDTH):
