@@ -234,18 +234,19 @@ def _execute(suite_name, seeds, episodes, task_names, workers, executor_kind, ad
 @click.option("--lexicon", is_flag=True, help="Wrap the backbone with LexiconVLA.")
 @click.option("--planner", default=None, help="Planner plugin for --lexicon.")
 @click.option("--wrapper", default="lexiconvla", show_default=True, help="Wrapper plugin used by --lexicon.")
+@click.option("--wrapper-option", "wrapper_options", multiple=True, callback=_options, metavar="KEY=VALUE",
+              help="Option of the --lexicon wrapper (repeatable; values read as YAML), e.g. adapter=DIR.")
+@click.option("--planner-option", "planner_options", multiple=True, callback=_options, metavar="KEY=VALUE",
+              help="Option of the --lexicon planner (repeatable; values read as YAML), e.g. grasp_check=true.")
 @_profile_option
 @_video_options
 def run(suite_name, seeds, episodes, task_names, workers, executor_kind, address, ray_num_cpus, ray_num_gpus, out,
         run_id, resume, sim_options, quiet, as_json, backbone, backbone_options, lexicon, planner, wrapper,
-        profile, record_video, record_failures):
+        wrapper_options, planner_options, profile, record_video, record_failures):
     """Evaluate one backbone on a suite; with --lexicon, the backbone AND LexiconVLA around it on one plan."""
-    from .evaluate import arm_from_cli, lexicon_run_arms
+    from .evaluate import run_arms
 
-    if planner and not lexicon:
-        raise LexibenchError("--planner is only used with --lexicon")
-    arms = (lexicon_run_arms(backbone, planner, wrapper, backbone_options) if lexicon
-            else [arm_from_cli(backbone, lexicon, planner, wrapper, backbone_options)])
+    arms = run_arms(backbone, backbone_options, lexicon, planner, wrapper, wrapper_options, planner_options)
     _execute(suite_name, seeds, episodes, task_names, workers, executor_kind, address, ray_num_cpus, ray_num_gpus,
              out, run_id, resume, sim_options, quiet, as_json, arms, _recording(record_video, record_failures),
              profile=profile)

@@ -53,6 +53,25 @@ def lexicon_run_arms(backbone: str, planner: str | None, wrapper: str,
             arm_from_cli(backbone, True, planner, wrapper, dict(backbone_options))]
 
 
+def run_arms(backbone: str, backbone_options: dict[str, Any], lexicon: bool = False, planner: str | None = None,
+             wrapper: str = "lexiconvla", wrapper_options: dict[str, Any] | None = None,
+             planner_options: dict[str, Any] | None = None) -> list[ArmConfig]:
+    """The arms of ``lexibench run``: the backbone alone, or (``--lexicon``) the backbone and
+    the wrapped arm, which alone takes the wrapper's and planner's options."""
+    if planner and not lexicon:
+        raise LexibenchError("--planner is only used with --lexicon")
+    if (wrapper_options or planner_options) and not lexicon:
+        raise LexibenchError("--wrapper-option and --planner-option are only used with --lexicon")
+    if not lexicon:
+        return [arm_from_cli(backbone, False, None, wrapper, backbone_options)]
+    arms = lexicon_run_arms(backbone, planner, wrapper, backbone_options)
+    for arm in arms:
+        if arm.wrapper:
+            arm.wrapper_options.update(wrapper_options or {})
+            arm.planner_options.update(planner_options or {})
+    return arms
+
+
 #: ``--codebook-sizes`` arms: the VQAA size variants besides x1 (x1 is the full arm).
 CODEBOOK_SIZE_ARMS = (("x0.25", "size-x0.25"), ("x0.5", "size-x0.5"), ("x2", "size-x2"))
 

@@ -105,7 +105,10 @@ def zoo_root() -> Path:
     env = os.environ.get("LEXIBENCH_ZOO")
     if env:
         return Path(env)
-    return Path(__file__).resolve().parent.parent / "zoo"
+    from .paths import checkout_root
+
+    root = checkout_root()
+    return (root if root is not None else Path(__file__).resolve().parent.parent) / "zoo"
 
 
 def check_name(name: str) -> str:

@@ -183,3 +183,39 @@ def test_validate_refuses_a_suite_whose_simulator_does_not_exist(suite, tmp_path
                                     "tasks": [{"name": "a", "sim_task": "A-v0", "split": "seen", "instruction": "a"}]}))
     r = lexibench("validate", str(path), env=suite)
     _one_line_error(r, "unknown simulator 'nosuchsim'", "testdouble")
+
+
+def test_artifacts_resolve_under_one_root_never_the_working_directory(monkeypatch, tmp_path):
+    from lexibench import paths
+
+    monkeypatch.delenv("LEXIBENCH_ARTIFACTS", raising=False)
+    monkeypatch.chdir(tmp_path)
+    root = paths.artifacts_root()
+    assert root == paths.checkout_root() / "artifacts" and not str(root).startswith(str(tmp_path))
+    monkeypatch.setenv("LEXIBENCH_ARTIFACTS", str(tmp_path / "a"))
+    assert paths.artifacts_root() == tmp_path / "a"
+    from lexibench_plugins.backbones.samples import artifacts_root as backbones_root
+    from lexibench_plugins.lexicon.codes import default_lexicon_dir
+    from lexibench_plugins.lexicon.pipeline import artifacts_root as pipeline_root
+    from lexibench_plugins.lexicon.wrapper import default_adapter_dir
+
+    assert backbones_root() == pipeline_root() == tmp_path / "a"
+    assert default_lexicon_dir() == tmp_path / "a" / "vqaa" / "default"
+    assert default_adapter_dir() == str(tmp_path / "a" / "vqaa" / "default" / "adapter")
+    # an installed wheel (no checkout) uses the user cache
+    monkeypatch.delenv("LEXIBENCH_ARTIFACTS")
+    monkeypatch.setattr(paths, "checkout_root", lambda: None)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    assert paths.artifacts_root() == tmp_path / "cache" / "lexibench"
+
+
+def test_wrapper_and_planner_options_reach_the_lexicon_arm_only():
+    from lexibench.evaluate import run_arms
+
+    base, wrapped = run_arms("rvt", {"threads": 2}, lexicon=True, planner="reference",
+                             wrapper_options={"adapter": "A"}, planner_options={"grasp_check": True})
+    assert base.wrapper is None and base.wrapper_options == {} and base.planner_options == {}
+    assert wrapped.wrapper == "lexiconvla" and wrapped.wrapper_options == {"adapter": "A"}
+    assert wrapped.planner_options == {"grasp_check": True} and wrapped.backbone_options == {"threads": 2}
+    with pytest.raises(LexibenchError, match="only used with --lexicon"):
+        run_arms("rvt", {}, wrapper_options={"adapter": "A"})

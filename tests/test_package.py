@@ -26,9 +26,17 @@ def installed(tmp_path_factory):
     """A fresh venv holding the wheel (not editable); its dependencies come from this
     environment's site-packages through a path entry (whose .pth files, among them the
     editable checkout's, are not processed)."""
+    import shutil
+
     tmp = tmp_path_factory.mktemp("wheel")
+    src = tmp / "src"  # a clean copy: building in the checkout would leave (and later pack) a stale build/
+    junk = shutil.ignore_patterns("__pycache__", "*.egg-info", "build")
+    for name in ("lexibench", "plugins"):
+        shutil.copytree(ROOT / name, src / name, ignore=junk)
+    for name in ("pyproject.toml", "setup.py", "README.md"):
+        shutil.copy(ROOT / name, src / name)
     _sh(sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "--no-index", "-q",
-        "-w", tmp / "dist", ROOT)
+        "-w", tmp / "dist", src)
     wheels = sorted((tmp / "dist").glob("lexibench-*.whl"))
     assert len(wheels) == 1
     _sh(sys.executable, "-m", "venv", "--without-pip", tmp / "venv")

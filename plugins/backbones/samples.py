@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -46,17 +45,11 @@ AUG_TRANSLATION = (0.125, 0.125, 0.125)
 AUG_YAW_DEG = 45.0
 
 
-def repo_root() -> Path:
-    """The lexibench checkout (parent of the ``lexibench`` package)."""
-    import lexibench
-
-    return Path(lexibench.__file__).resolve().parent.parent
-
-
 def artifacts_root() -> Path:
-    """``$LEXIBENCH_ARTIFACTS`` or ``<repo>/artifacts``."""
-    env = os.environ.get("LEXIBENCH_ARTIFACTS")
-    return Path(env) if env else repo_root() / "artifacts"
+    """The artifacts root (:func:`lexibench.paths.artifacts_root`)."""
+    from lexibench.paths import artifacts_root as root
+
+    return root()
 
 
 def subtask_instruction(phase: str, obj: str) -> str:

@@ -269,8 +269,12 @@ def sample_demos(samples: SampleSet) -> list[Any]:
     return demos
 
 
-#: ``--lexicon``'s default for the VQAA-encoded codes; with ``--adapter`` the adapter's own codebook is used
-DEFAULT_LEXICON = "results/vqaa/default"
+def default_lexicon_dir(variant: str = "default") -> Path:
+    """Where ``train codebook`` puts a variant's codebook by default (and ``--lexicon``'s
+    default for the VQAA-encoded codes): ``<artifacts>/vqaa/VARIANT``."""
+    from lexibench.paths import artifacts_root
+
+    return artifacts_root() / "vqaa" / variant
 
 
 def training_conditioning(samples: SampleSet, *, adapter_dir: str | Path | None = None,
@@ -298,7 +302,7 @@ def training_conditioning(samples: SampleSet, *, adapter_dir: str | Path | None 
         if codes_file:
             conditioning = load_codes_file(codes_file, samples, conditioning)
         elif encoded:
-            conditioning = lexicon_conditioning(samples, lexicon_dir or DEFAULT_LEXICON, conditioning, demos=demos)
+            conditioning = lexicon_conditioning(samples, lexicon_dir or default_lexicon_dir(), conditioning, demos=demos)
     g, d = conditioning.global_codes, conditioning.detail_codes
     dim = int(g.shape[-1]) if g is not None else (int(d.shape[-1]) if d is not None else 1)
     injector = InjectorConfig(code_dim=dim, num_detail=int(d.shape[1]) if d is not None else 1,

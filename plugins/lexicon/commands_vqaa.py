@@ -73,7 +73,8 @@ def _dataset(dataset_dir: str | None, synthetic: bool, n: int, image_size: int, 
 @click.option("--variant", default=None, help="Ablation variant: default, no-global, no-detail, no-v3a, "
               "size-x0.25, size-x0.5, size-x1, size-x2.")
 @click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE", help="Override a config field (repeatable).")
-@click.option("--out", type=click.Path(file_okay=False), help="Checkpoint directory (default: results/vqaa/VARIANT).")
+@click.option("--out", type=click.Path(file_okay=False), help="Checkpoint directory (default: ARTIFACTS/vqaa/VARIANT under the artifacts root, "
+                   "$LEXIBENCH_ARTIFACTS or the checkout's artifacts/).")
 @click.option("--steps", type=click.IntRange(min=1), help="Total training steps (overrides the config).")
 @click.option("--resume", is_flag=True, help="Continue the checkpoint in --out.")
 @click.option("--quiet", is_flag=True, help="No progress display.")
@@ -84,7 +85,7 @@ def train_codebook_cmd(dataset_dir, synthetic, synthetic_segments, config_file, 
     _set_threads(threads)
     import yaml
 
-    from lexibench.evaluate import results_root
+    from .codes import default_lexicon_dir
 
     from .vqaa.config import VQAAConfig, make_variant
     from .vqaa.train import train_codebook
@@ -107,7 +108,7 @@ def train_codebook_cmd(dataset_dir, synthetic, synthetic_segments, config_file, 
         else:
             config = make_variant(variant or "default", **fields)
     name = (config.variant if config else (variant or "default"))
-    out_dir = Path(out) if out else results_root() / "vqaa" / name
+    out_dir = Path(out) if out else default_lexicon_dir(name)
     cfg_for_data = config or VQAAConfig()
     if resume and (out_dir / "checkpoint.json").exists():
         from .vqaa.checkpoint import read_meta

@@ -59,13 +59,10 @@ Progress = Callable[[str], None]
 
 
 def artifacts_root() -> Path:
-    """``$LEXIBENCH_ARTIFACTS`` or ``<repo>/artifacts``."""
-    env = os.environ.get("LEXIBENCH_ARTIFACTS")
-    if env:
-        return Path(env)
-    from lexibench_plugins.backbones.samples import repo_root
+    """The artifacts root (:func:`lexibench.paths.artifacts_root`)."""
+    from lexibench.paths import artifacts_root as root
 
-    return repo_root() / "artifacts"
+    return root()
 
 
 def cache_key(kind: str, inputs: Mapping[str, Any]) -> str:

@@ -284,8 +284,11 @@ class LexiconVLAPolicy(Policy):
             close()
 
 
-#: Where ``lexibench train codebook`` + ``lexibench train adapter`` put their checkpoints by default.
-DEFAULT_ADAPTER = "results/vqaa/default/adapter"
+def default_adapter_dir() -> str:
+    """Where ``train codebook`` + ``train adapter`` put the default adapter: ``<artifacts>/vqaa/default/adapter``."""
+    from .codes import default_lexicon_dir
+
+    return str(default_lexicon_dir() / "adapter")
 
 
 class ObservationRetriever:
@@ -308,7 +311,7 @@ def _load_adapter_retriever(options: Mapping[str, Any]) -> Retriever:
     """The frozen scene-aware adapter + frozen codebooks (``adapter`` / ``lexicon`` options)."""
     from pathlib import Path
 
-    adapter_dir = str(options.get("adapter") or DEFAULT_ADAPTER)
+    adapter_dir = str(options.get("adapter") or default_adapter_dir())
     if not Path(adapter_dir).exists():
         raise LexibenchError(f"lexiconvla: no scene-aware adapter at {adapter_dir}: train the codebooks and the "
                              "adapter (`lexibench train codebook`, `lexibench train adapter`) or pass wrapper option "

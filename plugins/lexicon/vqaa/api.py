@@ -1,6 +1,6 @@
 """The frozen lexicon: a trained VQAA encoder and its two codebooks, for the adapter and the policies.
 
->>> lex = FrozenLexicon.load("results/vqaa/default")
+>>> lex = FrozenLexicon.load(CKPT)  # a train codebook output, default <artifacts>/vqaa/default
 >>> global_idx, detail_idx, global_code, detail_codes = lex.encode(batch)
 
 Everything runs in eval mode under ``torch.no_grad``: hard nearest codewords (no NSVQ noise).
