@@ -223,6 +223,11 @@ def _execute(suite_name, seeds, episodes, task_names, workers, executor_kind, ad
         if summary.completed:
             click.echo(render_text(build_tables([str(run_dir)])))
         click.echo(f"run directory: {run_dir} ({summary.completed}/{summary.planned} episodes, {summary.status})")
+    if summary.third_party_lines and not as_json:
+        from .thirdparty import LOG_NAME
+
+        click.echo(f"{summary.third_party_lines} third-party log line(s) (the simulator's dependencies) went to "
+                   f"{Path(run_dir) / LOG_NAME}", err=True)
     return run_dir, summary
 
 

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
-from . import atomic
+from . import atomic, thirdparty
 from .errors import LexibenchError
 from .executors import Executor, make_executor
 from .plugins import Registry, get_registry
@@ -160,6 +160,7 @@ class RunSummary:
     completed: int
     ran: int
     status: str
+    third_party_lines: int = 0  # lines in the run's third-party log (thirdparty.LOG_NAME)
 
 
 def plugin_provenance(registry: Registry) -> list[dict[str, Any]]:
@@ -196,6 +197,22 @@ def evaluate(config: RunConfig, run_dir: Path, workers: int = 1, show_progress: 
     finished = [(r["arm"], r["key"]) for r in done if r.get("reason") not in RERUN_REASONS]
     items = mark_items(config, pending_items(config, finished), recording)
     executor = executor or make_executor(workers)
+    log_path = Path(run_dir) / thirdparty.LOG_NAME
+    before = thirdparty.count_lines(log_path)
+    previous_env = os.environ.get(thirdparty.ENV_VAR)
+    os.environ[thirdparty.ENV_VAR] = str(log_path.resolve())  # the workers (spawned now) inherit it
+    try:
+        return _evaluate(config, store, plan, planned, items, executor, run_dir, show_progress, on_record,
+                         log_path, before, registry, workers)
+    finally:
+        if previous_env is None:
+            os.environ.pop(thirdparty.ENV_VAR, None)
+        else:
+            os.environ[thirdparty.ENV_VAR] = previous_env
+
+
+def _evaluate(config, store, plan, planned, items, executor, run_dir, show_progress, on_record, log_path,
+              before, registry, workers) -> RunSummary:
     ran = 0
     status = "interrupted"
     with executor:
@@ -222,5 +239,8 @@ def evaluate(config: RunConfig, run_dir: Path, workers: int = 1, show_progress: 
                         on_record(record)
             status = "complete" if store.manifest["completed"] >= planned else "incomplete"
         finally:
+            lines = thirdparty.count_lines(log_path)
+            if lines:
+                store.manifest["third_party_log"] = {"file": thirdparty.LOG_NAME, "lines": lines}
             store.close(status)
-    return RunSummary(run_dir, planned, store.manifest["completed"], ran, status)
+    return RunSummary(run_dir, planned, store.manifest["completed"], ran, status, lines - before)

@@ -44,11 +44,14 @@ class EpisodeWorker:
     """A simulator and one policy per arm, built once, running any number of episodes."""
 
     def __init__(self, config: RunConfig, registry: Registry | None = None):
+        from . import thirdparty
+
         registry = registry or get_registry()
         self.config = config
         self.policies: dict[str, Policy] = {}
-        self.sim: Simulator = registry.build("simulator", config.simulator, **config.simulator_options)
+        self._log = thirdparty.capture()  # the run's third-party log (set by the driver), if any
         try:
+            self.sim: Simulator = registry.build("simulator", config.simulator, **config.simulator_options)
             self.sim.check()
             self.tasks = {t.name: t for t in config.task_specs()}
             for task in self.tasks.values():
@@ -57,6 +60,7 @@ class EpisodeWorker:
             for arm in config.arms:
                 self.policies[arm.name] = build_policy(registry, arm)
                 self.policies[arm.name].bind_spec(spec)
+            thirdparty.capture()  # again: handlers of the modules the simulator and policies imported
         except BaseException:
             self.close()
             raise
@@ -106,11 +110,14 @@ class EpisodeWorker:
 
     def close(self) -> None:
         """Release the policies and the simulator; errors here cannot lose records any more."""
+        from . import thirdparty
+
         for p in self.policies.values():
             with contextlib.suppress(Exception):
                 p.close()
         with contextlib.suppress(Exception):
             self.sim.close()
+        thirdparty.release(getattr(self, "_log", None))
 
 
 #: How often an episode whose worker died is tried again on a fresh worker before it is

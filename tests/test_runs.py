@@ -251,3 +251,20 @@ def test_each_lexicon_arm_is_compared_with_the_base_of_its_own_run():
     # a run without a base of its own falls back to another run's
     results = Results(pd.DataFrame(), [methods[0], methods[3]], {})
     assert default_pairs(results) == [("base [seen-run]", "lexicon [unseen-run]")]
+
+
+@pytest.mark.parametrize("workers", ["1", "2"])
+def test_third_party_log_output_goes_to_the_run_log_not_the_terminal(td_env, tmp_path, workers):
+    write_suite(tmp_path / "suites", episodes=2, seeds=(0,))
+    out = tmp_path / "run"
+    r = lexibench("run", "--suite", "tiny", "--backbone", "oracle", "--sim-option", "noisy=true", "--workers", workers,
+                  "--out", str(out), "--quiet", env=td_env)
+    assert r.returncode == 0, r.stderr
+    assert "planted" not in r.stdout + r.stderr
+    log = (out / "third_party.log").read_text().splitlines()
+    assert any("noisydep WARNING: A numerical error occurs: planted" in line for line in log)
+    assert any("planted python warning" in line for line in log)
+    summary = [line for line in r.stderr.splitlines() if "third-party log line(s)" in line]
+    assert len(summary) == 1 and str(len(log)) in summary[0], r.stderr
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["third_party_log"] == {"file": "third_party.log", "lines": len(log)}

@@ -1,0 +1,85 @@
+"""Third-party log output goes to the run's log file, never to the terminal.
+
+The simulator's dependencies log warnings at every keyframe on some plans (TOPP-RA's
+"A numerical error occurs: The controllable set at step ... can't be computed", "Fail to
+parametrize path ..."): thousands of lines on a full protocol, burying what lexibench
+itself says. While a run's episodes execute, every worker routes the records of all
+loggers but lexibench's own, at WARNING and above, and Python warnings, to
+``<run dir>/third_party.log`` (appended, one line each, with the process id) and takes
+the handlers that would print them to the terminal away. The driver counts the lines
+and says so in one line at the end (``lexibench run``), and the manifest keeps the count.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import sys
+from pathlib import Path
+
+#: Set by the driver for the run's workers: the log file's path.
+ENV_VAR = "LEXIBENCH_THIRD_PARTY_LOG"
+LOG_NAME = "third_party.log"
+
+
+class _AppendHandler(logging.Handler):
+    """Appends one formatted line per record (the folder is made on the first record)."""
+
+    def __init__(self, path: str | os.PathLike):
+        super().__init__(logging.WARNING)
+        self.path = Path(path)
+        self.setFormatter(logging.Formatter("%(asctime)s pid=%(process)d %(name)s %(levelname)s: %(message)s"))
+
+    def emit(self, record: logging.LogRecord) -> None:
+        try:
+            line = " ".join(self.format(record).splitlines())
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            with open(self.path, "a", encoding="utf-8") as f:
+                f.write(line + "\n")
+        except Exception:  # noqa: BLE001 - a log line must never cost an episode
+            pass
+
+
+def _to_terminal(handler: logging.Handler) -> bool:
+    return (isinstance(handler, logging.StreamHandler) and not isinstance(handler, logging.FileHandler)
+            and getattr(handler, "stream", None) in (sys.stderr, sys.stdout, sys.__stderr__, sys.__stdout__))
+
+
+def capture(path: str | os.PathLike | None = None) -> logging.Handler | None:
+    """Route third-party logging and warnings to ``path`` (default: ``$LEXIBENCH_THIRD_PARTY_LOG``;
+    None when neither is set). Returns the handler for :func:`release`; calling it again
+    (after more modules were imported) detaches the terminal handlers that appeared since."""
+    path = path or os.environ.get(ENV_VAR)
+    if not path:
+        return None
+    root = logging.getLogger()
+    handler = next((h for h in root.handlers if isinstance(h, _AppendHandler) and h.path == Path(path)), None)
+    if handler is None:
+        handler = _AppendHandler(path)
+        handler.addFilter(lambda r: not r.name.startswith("lexibench"))
+        root.addHandler(handler)
+    for h in [h for h in root.handlers if _to_terminal(h)]:
+        root.removeHandler(h)
+    for name, lg in list(logging.root.manager.loggerDict.items()):
+        if isinstance(lg, logging.Logger) and not name.startswith("lexibench"):
+            for h in [h for h in lg.handlers if _to_terminal(h)]:
+                lg.removeHandler(h)
+            lg.propagate = True
+    logging.captureWarnings(True)
+    return handler
+
+
+def release(handler: logging.Handler | None) -> None:
+    """Stop routing to the file (the terminal handlers taken away stay away)."""
+    if handler is not None:
+        logging.getLogger().removeHandler(handler)
+        logging.captureWarnings(False)
+
+
+def count_lines(path: str | os.PathLike) -> int:
+    """Lines in a third-party log (0 when there is none)."""
+    try:
+        with open(path, "rb") as f:
+            return sum(1 for _ in f)
+    except OSError:
+        return 0
