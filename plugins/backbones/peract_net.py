@@ -13,7 +13,7 @@ from pooled features. Here, at CPU scale (say so wherever numbers are quoted):
   not need it; ``offset_head=False`` restores PerAct's argmax-voxel-centre translation);
 - ``trans_sigma`` > 0 replaces PerAct's one-hot voxel target by a Gaussian over the voxels
   (soft cross-entropy, as RVT's heatmaps); the default 0 is PerAct's target (a sigma of one
-  voxel gave no measured gain at 3,606 steps: docs/backbones.md, session 11);
+  voxel gave no measured gain at 3,606 steps: docs/results.md);
 - ``rot_readout="local"`` adds the features at the translation voxel to the rotation,
   gripper and collision heads' input (not in PerAct, whose heads read pooled features
   only; "global" restores it);
