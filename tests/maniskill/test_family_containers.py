@@ -58,7 +58,7 @@ MULTI_SEED = [n for n in NAMES if n != "OpenDrawer-v1"]
 #: Seeds of the five that must pass. PutItemInDrawer's expert measured 46/50 on a quiet
 #: machine; its transfers fall back on RRTConnect, whose time limit is wall-clock, so under
 #: CPU contention it fails more (seeds 2 and 6 in a loaded run): 3 of 5 here, the 50-seed
-#: measurement in docs/tasks/containers.md is the real bar.
+#: measurement in docs/results.md (expert success per task) is the real bar.
 MIN_GOOD_SEEDS = {"PutItemInDrawer-v1": 3}
 
 

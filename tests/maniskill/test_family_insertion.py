@@ -48,7 +48,7 @@ test_task_is_well_formed = fh.well_formed_test(FAM, sim_task=True, unique_variat
 
 #: Experts whose quarter turn falls back on RRTConnect, whose path depends on the planner's
 #: random state (so on what ran before in the process): measured 49/50 with 4 of 50
-#: rotate predicates failing (docs/tasks/insertion.md, "Open"). Their tests take the first
+#: rotate predicates failing (docs/tasks/insertion.md). Their tests take the first
 #: good run of a few seeds.
 RRT_DEPENDENT = {"ReorientObject-v1"}
 
