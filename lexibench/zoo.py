@@ -291,23 +291,23 @@ def evaluation_from_runs(run_dirs: Iterable[str], command: str, step: int) -> di
     results = load_results(list(run_dirs))
     if results.records.empty:
         raise LexibenchError("these runs hold no episode records")
-    methods = results.records["method"].unique()
-    if len(methods) != 1:
-        raise LexibenchError(f"the runs hold {len(methods)} arms ({', '.join(methods)}); give runs of one arm")
-    gs = group_summary(results.records)
-    pt = per_task(results.records)
+    arms = sorted({m.arm for m in results.methods})
+    if len(arms) != 1:
+        raise LexibenchError(f"the runs hold {len(arms)} arms ({', '.join(arms)}); give runs of one arm")
+    records = results.records.assign(method=arms[0])  # e.g. a seen and an unseen run of the same arm
+    gs = group_summary(records)
+    pt = per_task(records)
 
     def ms(mean: float, std: float) -> dict[str, Any]:
         return {"mean": round(float(mean), 2), "std": None if std != std else round(float(std), 2)}
 
-    manifests = list(results.manifests.values())
-    cfg = manifests[0]["config"]
-    seeds = sorted({int(s) for s in results.records["seed"]})
-    episodes = int(results.records.groupby(["task", "seed"]).size().max())
+    suites = sorted({m["config"]["suite"]["name"] for m in results.manifests.values()})
+    seeds = sorted({int(s) for s in records["seed"]})
+    episodes = int(records.groupby(["task", "seed"]).size().max())
     return {
         "step": int(step), "command": command,
-        "plan": {"suite": cfg["suite"]["name"], "seeds": seeds, "episodes": episodes,
-                 "tasks": int(results.records["task"].nunique())},
+        "plan": {"suite": "+".join(suites), "seeds": seeds, "episodes": episodes,
+                 "tasks": int(records["task"].nunique())},
         "groups": {r["group"]: ms(r["mean"], r["std"]) for _, r in gs.iterrows()},
         "tasks": {r["task"]: ms(r["mean"], r["std"]) for _, r in pt.iterrows()},
         "date": _today(), "commit": commit_id(), "runs": sorted(results.manifests),

@@ -102,3 +102,29 @@ def test_zoo_commands():
     (zoo.entry_dir("bridgevla-seen") / zoo.CARD).write_text("format: [")
     bad = _cli("zoo", "validate")
     assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "unreadable zoo card" in bad.stderr
+
+
+def test_zoo_record_writes_the_measured_evaluation(td_env, tmp_path):
+    from ..helpers import lexibench, write_suite
+
+    write_suite(tmp_path / "suites", episodes=2, seeds=(0, 1))
+    runs = []
+    for name, tasks in (("a", "reach"), ("b", "grasp")):  # e.g. a seen and an unseen run of one arm
+        out = tmp_path / name
+        r = lexibench("run", "--suite", "tiny", "--backbone", "oracle", "--tasks", tasks, "--out", str(out),
+                      "--quiet", env=td_env)
+        assert r.returncode == 0, r.stderr
+        runs.append(str(out))
+    _stint(end=100)
+    r = lexibench("zoo", "record", "bridgevla-seen", *runs, "--note", "first", env=td_env)
+    assert r.returncode == 0, r.stderr
+    card = zoo.load_card("bridgevla-seen")
+    ev = card["evaluation"]
+    assert ev["step"] == 100 and ev["plan"] == {"suite": "tiny", "seeds": [0, 1], "episodes": 2, "tasks": 2}
+    assert set(ev["groups"]) == {"seen", "unseen", "overall"} and set(ev["tasks"]) == {"reach", "grasp"}
+    assert ev["command"].startswith("lexibench run --suite tiny --backbone oracle")
+    assert card["history"][-1]["note"] == "first" and "seen" in card["history"][-1]["evaluation"]
+    incomplete = tmp_path / "c"
+    (incomplete).mkdir()
+    r = lexibench("zoo", "record", "bridgevla-seen", str(incomplete), env=td_env)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1
