@@ -23,16 +23,22 @@ def _weights(path):
     return model.state_dict(), meta
 
 
-def test_n_steps_equal_two_resumed_halves_bit_for_bit(tmp_path, synthetic, lang_table):
-    # bridgevla draws its stage-2 noise from torch's generator: the checkpoint carries its state
+def _six_steps_and_three(tmp_path, synthetic, lang_table):
+    """6 steps in one go into ``one``; 3 of the same run into ``two``; returns the resume call."""
     cfg = _tiny_bridgevla()
     opts = dict(steps=6, batch_size=4, save_every=0, warmup_steps=2, lr=1e-3)
     quiet = dict(lang=lang_table, progress=False, log=lambda s: None)
     train("bridgevla", synthetic, cfg, tmp_path / "one", TrainOptions(**opts), **quiet)
     train("bridgevla", synthetic, cfg, tmp_path / "two", TrainOptions(**opts), stop_after=3, **quiet)
+    return lambda: train("bridgevla", synthetic, cfg, tmp_path / "two", TrainOptions(**opts), resume=True, **quiet)
+
+
+def test_n_steps_equal_two_resumed_halves_bit_for_bit(tmp_path, synthetic, lang_table):
+    # bridgevla draws its stage-2 noise from torch's generator: the checkpoint carries its state
+    resume = _six_steps_and_three(tmp_path, synthetic, lang_table)
     torch.manual_seed(12345)  # whatever ran in between must not matter
     torch.rand(7)
-    train("bridgevla", synthetic, cfg, tmp_path / "two", TrainOptions(**opts), resume=True, **quiet)
+    resume()
     a, meta_a = _weights(tmp_path / "one")
     b, meta_b = _weights(tmp_path / "two")
     assert meta_b["train"]["step"] == 6 and meta_b["train"]["finished"]
@@ -45,18 +51,14 @@ def test_resume_without_the_rng_state_would_differ(tmp_path, synthetic, lang_tab
 
     from lexibench_plugins.backbones.training import RNG_KEY
 
-    cfg = _tiny_bridgevla()
-    opts = dict(steps=6, batch_size=4, save_every=0, warmup_steps=2, lr=1e-3)
-    quiet = dict(lang=lang_table, progress=False, log=lambda s: None)
-    train("bridgevla", synthetic, cfg, tmp_path / "one", TrainOptions(**opts), **quiet)
-    train("bridgevla", synthetic, cfg, tmp_path / "two", TrainOptions(**opts), stop_after=3, **quiet)
+    resume = _six_steps_and_three(tmp_path, synthetic, lang_table)
     f = tmp_path / "two" / "optimizer.safetensors"
     tensors = load_file(str(f))
     assert RNG_KEY in tensors
     del tensors[RNG_KEY]
     save_file(tensors, str(f))
     torch.manual_seed(999)
-    train("bridgevla", synthetic, cfg, tmp_path / "two", TrainOptions(**opts), resume=True, **quiet)
+    resume()
     a, _ = _weights(tmp_path / "one")
     b, _ = _weights(tmp_path / "two")
     assert not all(torch.equal(a[k], b[k]) for k in a)
