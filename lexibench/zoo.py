@@ -275,7 +275,7 @@ def record_training_stint(name: str, *, kind: str, backbone: str | None, suite: 
     line = {"start_step": int(stint["start_step"]), "end_step": int(stint["end_step"]),
             "wall_s": float(stint["wall_s"]), "machine": machine(str(stint.get("device", "cpu"))),
             "device": str(stint.get("device", "cpu")), "threads": int(stint.get("threads", 1)),
-            "commit": commit_id(), "date": _today(), "command": stint.get("command")}
+            "commit": stint.get("commit") or commit_id(), "date": _today(), "command": stint.get("command")}
     if line["end_step"] > line["start_step"]:
         t["stints"].append(line)
     if finished and card["status"] == "training":

@@ -181,6 +181,9 @@ def _train(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, r
                        "missing_tasks": missing}}
     log(f"training {backbone} on {len(samples)} samples ({len(samples.tasks)} tasks) -> {out}")
     start_step = int(read_meta(out)["train"]["step"]) if resume and (out / "checkpoint.json").exists() else 0
+    from lexibench.zoo import commit_id
+
+    commit = commit_id() if zoo_entry is not None else None  # the code this stint runs
     t0 = time.time()
     try:
         meta = train(backbone, samples, cfg, out, opts, injector=injector, conditioning=conditioning, lang=lang,
@@ -188,14 +191,15 @@ def _train(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, r
                      init_from=init_dir)
     finally:
         if zoo_entry is not None and (out / "checkpoint.json").exists():
-            _record_stint(zoo_entry, out, start_step, time.time() - t0, threads, device, suite, samples, per_task)
+            _record_stint(zoo_entry, out, start_step, time.time() - t0, threads, device, suite, samples, per_task,
+                          commit)
     t = meta["train"]
     click.echo(f"trained {backbone}: {t['step']} steps in {t['elapsed_s']:.0f} s, {t['samples']} samples, "
                f"{t['parameters']} parameters -> {out}")
 
 
 def _record_stint(entry: str, out: Path, start_step: int, wall_s: float, threads: int, device: str, suite,
-                  samples, per_task) -> None:
+                  samples, per_task, commit: str | None = None) -> None:
     """Write this training stint (and the entry's data and schedule) into the zoo card."""
     import sys
 
@@ -205,21 +209,42 @@ def _record_stint(entry: str, out: Path, start_step: int, wall_s: float, threads
 
     meta = read_meta(out)
     t = meta["train"]
-    argv = ["lexibench", *sys.argv[1:]] if sys.argv and sys.argv[0].endswith("lexibench") else None
+    argv = ["lexibench", *_portable(sys.argv[1:])] if sys.argv and sys.argv[0].endswith("lexibench") else None
+    per = t.get("demos_per_task")
+    counts = sorted(set(per.values())) if isinstance(per, dict) else [per]
+    by_task = {"demos_by_task": dict(per)} if isinstance(per, dict) and len(counts) > 1 else {}
     zoo.record_training_stint(
         entry, kind="policy", backbone=meta["backbone"], suite=suite.name,
-        data={"suite": suite.name, "tasks": list(samples.tasks), "demos_per_task": t.get("demos_per_task"),
+        data={"suite": suite.name, "tasks": list(samples.tasks),
+              "demos_per_task": int(counts[0]) if len(counts) == 1 and counts[0] is not None else None, **by_task,
               "per_task": per_task, "samples": int(t["samples"]),
               "regenerate": f"lexibench demos collect --suite {suite.name} --per-task "
-                            f"{per_task or t.get('demos_per_task') or 20} --workers 2 --out DEMOS"},
+                            f"{per_task or (counts[-1] if counts[-1] is not None else 20)} --workers 2 --out DEMOS"},
         schedule={"steps_planned": t.get("steps_budget"), "steps_done": int(t["step"]),
                   "batch_size": t["batch_size"], "lr": t["lr"], "weight_decay": t["weight_decay"],
                   "warmup_steps": t["warmup_steps"], "decay": "cosine to 10% over steps_planned",
                   "seed": t["seed"], "augment": t["augment"]},
         stint={"start_step": int(start_step), "end_step": int(t["step"]), "wall_s": round(wall_s, 1),
-               "device": device, "threads": int(threads),
+               "device": device, "threads": int(threads), "commit": commit,
                "command": " ".join(argv) if argv else None},
         finished=bool(t.get("finished")), config=meta.get("config"))
+
+
+def _portable(args: list[str]) -> list[str]:
+    """A command line for a card: the demo directory as ``DEMOS``, other absolute paths as ``PATH``."""
+    out, placeholder = [], None
+    for a in args:
+        if placeholder:
+            out.append(placeholder)
+            placeholder = None
+        elif a == "--demos":
+            out.append(a)
+            placeholder = "DEMOS"
+        elif a.startswith("--demos="):
+            out.append("--demos=DEMOS")
+        else:
+            out.append("PATH" if a.startswith("/") else a)
+    return out
 
 
 def attach(cli) -> None:

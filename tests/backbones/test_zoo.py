@@ -128,3 +128,29 @@ def test_zoo_record_writes_the_measured_evaluation(td_env, tmp_path):
     (incomplete).mkdir()
     r = lexibench("zoo", "record", "bridgevla-seen", str(incomplete), env=td_env)
     assert r.returncode == 2 and r.stderr.count("\n") == 1
+
+
+def test_a_training_stint_is_recorded_with_a_portable_command(tmp_path, monkeypatch, tiny_rvt_config, synthetic,
+                                                              lang_table):
+    import sys
+    import types
+
+    from lexibench.suite import resolve_suite
+    from lexibench_plugins.backbones.commands import _record_stint
+    from lexibench_plugins.backbones.training import TrainOptions, train
+
+    out = zoo.entry_dir("rvt-seen")
+    meta = {"train": {"demos_per_task": {"a": 20, "b": 20}}}
+    train("rvt", synthetic, tiny_rvt_config, out, TrainOptions(steps=3, batch_size=4, save_every=0),
+          extra_meta=meta, lang=lang_table, progress=False, log=lambda s: None)
+    monkeypatch.setattr(sys, "argv", [".venv/bin/lexibench", "train", "policy", "--backbone", "rvt", "--demos",
+                                      str(tmp_path / "demos"), "--steps", "3", "--zoo", "rvt-seen",
+                                      "--init-from", str(tmp_path / "base")])
+    samples = types.SimpleNamespace(tasks=["a", "b"])
+    _record_stint("rvt-seen", out, 0, 12.0, 1, "cpu", resolve_suite("seen"), samples, None, "abc123")
+    card = zoo.load_card("rvt-seen")
+    stint = card["training"]["stints"][0]
+    assert stint["commit"] == "abc123" and stint["end_step"] == 3 and card["status"] == "final"
+    assert str(tmp_path) not in stint["command"] and "--demos DEMOS" in stint["command"]
+    assert "--init-from PATH" in stint["command"]
+    assert card["training"]["data"]["demos_per_task"] == 20 and card["training"]["schedule"]["steps_planned"] == 3
