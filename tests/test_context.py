@@ -84,3 +84,14 @@ def test_the_lexicon_wrapper_passes_the_task_to_its_planner_only():
     wrapper.reset(context_for(wrapper, _context()))
     assert planner.context.task == TASK
     assert _identifying(backbone.context) == []
+
+
+def test_the_lexicon_wrapper_refuses_a_privileged_backbone():
+    import pytest
+
+    from lexibench.errors import LexibenchError
+    from lexibench_plugins.lexicon.wrapper import LexiconVLAWrapper
+
+    with pytest.raises(LexibenchError, match="privileged"):
+        LexiconVLAWrapper().wrap(_Expert(), None, {"no_codebooks": True})
+    assert LexiconVLAWrapper().wrap(_Spy(), None, {"no_codebooks": True}).sees_task

@@ -333,6 +333,9 @@ class LexiconVLAWrapper(Wrapper):
     def wrap(self, policy: Policy, planner: Planner | None, options: Mapping[str, Any]) -> Policy:
         """Wrap ``policy``; without a planner the ``reference`` planner is used (unless no_planner)."""
         opts = dict(options or {})
+        if getattr(policy, "privileged", False):
+            raise LexibenchError(f"lexiconvla wraps learned policies: {type(policy).__name__} is privileged (it reads "
+                                 "the simulator), and the wrapper hands its backbone only observations")
         no_planner = bool(opts.get("no_planner", False) or opts.get("planner", True) is False)
         if planner is None and not no_planner:
             from lexibench.plugins import get_registry
