@@ -106,7 +106,11 @@ def load_ablation(path: str, default_backbone: str | None = None) -> Ablation:
         else:
             raise SuiteError(f"unknown ablation {path!r} (give a YAML file or a name in lexibench/suites/ablations/)")
     try:
-        data = yaml.safe_load(p.read_text())
+        data = yaml.safe_load(p.read_text(encoding="utf-8"))
+    except UnicodeDecodeError as exc:
+        raise SuiteError(f"{p}: not UTF-8 text (byte {exc.start})") from None
+    except OSError as exc:
+        raise SuiteError(f"{p}: cannot read: {exc.strerror or exc}") from None
     except yaml.YAMLError as exc:
         raise SuiteError(f"{p}: invalid YAML: {str(exc).splitlines()[0]}") from None
     return parse_ablation(data, str(p), default_backbone)

@@ -83,6 +83,10 @@ def _atomic_write_json(path: Path, data: dict[str, Any]) -> None:
     atomic.write_json(path, data, fsync=True, indent=2, sort_keys=False, default=str)
 
 
+#: Fields every episode record has (a record without them is damaged).
+RECORD_KEYS = ("arm", "key", "task", "seed", "episode", "success")
+
+
 def read_records(path: str | os.PathLike) -> list[dict[str, Any]]:
     """All complete records of an ``episodes.jsonl``.
 
@@ -94,16 +98,22 @@ def read_records(path: str | os.PathLike) -> list[dict[str, Any]]:
         return []
     records: list[dict[str, Any]] = []
     seen: set[tuple[str, str]] = set()
-    with open(p, "rb") as f:
-        lines = f.read().split(b"\n")
+    try:
+        with open(p, "rb") as f:
+            lines = f.read().split(b"\n")
+    except OSError as exc:
+        raise RunStoreError(f"{p}: cannot read the episode records ({exc.strerror or exc})") from None
     for i, raw in enumerate(lines, start=1):
         if not raw.strip():
             continue
         last = i == len(lines)  # the text after the last newline: possibly cut off
         try:
             rec = json.loads(raw)
-            if not isinstance(rec, dict) or "arm" not in rec or "key" not in rec:
+            if not isinstance(rec, dict):
                 raise ValueError("not an episode record")
+            missing = [k for k in RECORD_KEYS if k not in rec]
+            if missing:
+                raise ValueError(f"no {', '.join(missing)}")
         except ValueError as exc:
             if last:
                 break
@@ -241,8 +251,12 @@ def load_manifest(path: str | os.PathLike) -> dict[str, Any]:
         raise RunStoreError(f"{Path(path)} is not a lexibench run directory (no {MANIFEST})") from None
     except (OSError, ValueError) as exc:
         raise RunStoreError(f"{p}: unreadable manifest ({exc})") from None
-    if not isinstance(data, dict) or "config" not in data:
+    if not isinstance(data, dict) or not isinstance(data.get("config"), dict):
         raise RunStoreError(f"{p}: not a lexibench manifest")
+    cfg = data["config"]
+    missing = [k for k in ("suite", "seeds", "episodes", "arms") if k not in cfg]
+    if missing or not isinstance(cfg.get("arms"), list) or not isinstance(cfg.get("suite"), dict):
+        raise RunStoreError(f"{p}: damaged manifest (config lacks {', '.join(missing) or 'a valid arms/suite'})")
     return data
 
 

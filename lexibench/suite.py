@@ -186,7 +186,9 @@ def load_suite_file(path: str | os.PathLike) -> Suite:
     """Load and validate one suite file."""
     p = Path(path)
     try:
-        text = p.read_text()
+        text = p.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise SuiteError(f"{p}: not UTF-8 text (byte {exc.start})") from None
     except OSError as exc:
         raise SuiteError(f"{p}: cannot read: {exc.strerror or exc}") from None
     try:

@@ -179,7 +179,7 @@ def test_resume_refuses_a_different_configuration(td_env, tmp_path):
 
 def test_duplicate_records_are_rejected(tmp_path):
     p = tmp_path / "episodes.jsonl"
-    line = json.dumps({"arm": "a", "key": "t/0/0", "success": True})
+    line = json.dumps({"arm": "a", "key": "t/0/0", "task": "t", "seed": 0, "episode": 0, "success": True})
     p.write_text(line + "\n" + line + "\n")
     with pytest.raises(RunStoreError, match="duplicate record"):
         read_records(p)
@@ -268,3 +268,39 @@ def test_third_party_log_output_goes_to_the_run_log_not_the_terminal(td_env, tmp
     assert len(summary) == 1 and str(len(log)) in summary[0], r.stderr
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["third_party_log"] == {"file": "third_party.log", "lines": len(log)}
+
+
+def test_damaged_run_files_are_one_line_errors(td_env, tmp_path):
+    write_suite(tmp_path / "suites", episodes=1, seeds=(0,))
+    out = tmp_path / "run"
+    r = lexibench("run", "--suite", "tiny", "--backbone", "oracle", "--out", str(out), "--quiet", env=td_env)
+    assert r.returncode == 0, r.stderr
+    good = (out / "episodes.jsonl").read_text()
+    manifest = (out / "manifest.json").read_text()
+
+    def one_line(fragment):
+        for cmd in (["table", str(out)], ["export", str(out), "--format", "csv"]):
+            r = lexibench(*cmd, env=td_env)
+            assert r.returncode == 2 and r.stderr.count("\n") == 1 and fragment in r.stderr, (cmd, r.stderr)
+
+    rec = json.loads(good.splitlines()[0])
+    del rec["success"]
+    (out / "episodes.jsonl").write_text(json.dumps(rec) + "\n" + "\n".join(good.splitlines()[1:]) + "\n")
+    one_line("no success")
+    (out / "episodes.jsonl").unlink()
+    (out / "episodes.jsonl").mkdir()
+    one_line("cannot read the episode records")
+    (out / "episodes.jsonl").rmdir()
+    (out / "episodes.jsonl").write_text(good)
+    m = json.loads(manifest)
+    del m["config"]["arms"]
+    (out / "manifest.json").write_text(json.dumps(m))
+    one_line("damaged manifest")
+
+
+@pytest.mark.parametrize("command", [["validate"], ["run", "--backbone", "oracle", "--suite"], ["ablate", "--ablation"]])
+def test_a_file_that_is_not_utf8_is_one_line(td_env, tmp_path, command):
+    bad = tmp_path / "latin1.yaml"
+    bad.write_bytes("name: caf\xe9\n".encode("latin-1"))
+    r = lexibench(*command, str(bad), env=td_env)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "not UTF-8" in r.stderr, r.stderr
