@@ -53,6 +53,23 @@ def lexicon_run_arms(backbone: str, planner: str | None, wrapper: str,
             arm_from_cli(backbone, True, planner, wrapper, dict(backbone_options))]
 
 
+def check_run_dir(run_dir: str | Path) -> None:
+    """One line, before any worker is built, when ``run_dir`` cannot become a run directory:
+    it is a file, lies under a file, or its nearest existing folder is not writable."""
+    p = Path(run_dir)
+    if p.exists() and not p.is_dir():
+        raise LexibenchError(f"--out {p} is a file, not a run directory")
+    probe = p
+    while not probe.exists():
+        if probe.parent == probe:
+            break
+        probe = probe.parent
+    if not probe.is_dir():
+        raise LexibenchError(f"--out {p}: {probe} is a file, so no run directory can be made under it")
+    if not os.access(probe, os.W_OK | os.X_OK) or str(probe.resolve()).startswith(("/proc", "/sys")):
+        raise LexibenchError(f"--out {p}: {probe} is not writable")
+
+
 def run_arms(backbone: str, backbone_options: dict[str, Any], lexicon: bool = False, planner: str | None = None,
              wrapper: str = "lexiconvla", wrapper_options: dict[str, Any] | None = None,
              planner_options: dict[str, Any] | None = None) -> list[ArmConfig]:
@@ -189,6 +206,7 @@ def evaluate(config: RunConfig, run_dir: Path, workers: int = 1, show_progress: 
             registry.get("wrapper", arm.wrapper)
         if arm.planner:
             registry.get("planner", arm.planner)
+    check_run_dir(run_dir)
     store = RunStore(run_dir)
     plan = config.plan()
     planned = len(plan) * len(config.arms)

@@ -219,3 +219,13 @@ def test_wrapper_and_planner_options_reach_the_lexicon_arm_only():
     assert wrapped.planner_options == {"grasp_check": True} and wrapped.backbone_options == {"threads": 2}
     with pytest.raises(LexibenchError, match="only used with --lexicon"):
         run_arms("rvt", {}, wrapper_options={"adapter": "A"})
+
+
+@pytest.mark.parametrize("where", ["file", "under_file", "proc"])
+def test_an_unusable_out_directory_is_refused_before_anything_starts(suite, tmp_path, where):
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    out = {"file": afile, "under_file": afile / "run", "proc": "/proc/lexibench-run"}[where]
+    r = lexibench("run", "--suite", "tiny", "--backbone", "oracle", "--out", str(out), env=suite)
+    _one_line_error(r, "--out")
+    assert afile.read_text() == "x"
