@@ -237,7 +237,7 @@ def _evaluate(config, store, plan, planned, items, executor, run_dir, show_progr
         if items:
             executor.start(config, len(items))  # builds everything before anything is written
         done = store.open(config.to_dict(), config.digest(), planned, {
-            "environment": environment_info(), "plugins": plugin_provenance(registry), "workers": workers,
+            "environment": environment_info(registry), "plugins": plugin_provenance(registry), "workers": workers,
         }, rerun_reasons=RERUN_REASONS)
         planned_per_task: dict[str, int] = {}
         for k in plan:

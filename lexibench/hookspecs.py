@@ -64,3 +64,10 @@ def prepare_arms(arms, suite, profile, progress):
     evaluation plan: ``{"profile": name, "seeds": [...], "episodes": n}`` (used where the
     command line gives no ``--seeds`` / ``--episodes``).
     """
+
+
+@hookspec
+def report_versions():
+    """Versions of what the plugin depends on, for the run manifest's ``environment``
+    (e.g. ``{"mani-skill": "3.0.1", "sapien": "3.0.3"}``); the core names no plugin's
+    dependency. Return None or a dict of name -> version (None where not installed)."""

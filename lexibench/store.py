@@ -64,19 +64,28 @@ def _version(dist: str) -> str | None:
         return None
 
 
-def environment_info() -> dict[str, Any]:
-    """Versions, git hash and host: what makes a result reproducible."""
-    return {
+def environment_info(registry: Any = None) -> dict[str, Any]:
+    """Versions, git hash and host: what makes a result reproducible. The plugins add the
+    versions of their own dependencies (hook ``report_versions``)."""
+    info: dict[str, Any] = {
         "lexibench": __version__,
         "python": platform.python_version(),
-        "torch": _version("torch"),
         "numpy": _version("numpy"),
-        "mani-skill": _version("mani-skill"),
-        "sapien": _version("sapien"),
-        "git": _git_hash(),
-        "host": socket.gethostname(),
-        "platform": platform.platform(),
     }
+    if registry is None:
+        from .plugins import get_registry
+
+        registry = get_registry()
+    for versions in registry.pm.hook.report_versions():
+        if isinstance(versions, dict):
+            info.update({str(k): (None if v is None else str(v)) for k, v in versions.items()})
+    info.update({"git": _git_hash(), "host": socket.gethostname(), "platform": platform.platform()})
+    return info
+
+
+def package_version(dist: str) -> str | None:
+    """The installed version of distribution ``dist`` (None when absent), for ``report_versions``."""
+    return _version(dist)
 
 
 def _atomic_write_json(path: Path, data: dict[str, Any]) -> None:

@@ -19,7 +19,7 @@ def test_entry_point_plugin_is_listed_with_version_hooks_and_registrations(td_en
     assert set(infos) == {"testdouble"}  # LEXIBENCH_PLUGINS=testdouble keeps the built-ins out
     td = infos["testdouble"]
     assert td["version"] == "0.0.1" and td["distribution"] == "lexibench-testdouble"
-    assert td["hooks"] == ["register_backbones", "register_simulators"]
+    assert td["hooks"] == ["register_backbones", "register_simulators", "report_versions"]
     assert td["registered"] == {"simulator": ["testdouble"], "backbone": ["oracle", "unreachable"]}
 
 
@@ -105,3 +105,11 @@ def test_every_policy_gets_the_simulators_spec_before_its_first_episode(td_env, 
         assert worker.policies["oracle"].spec["execution"] == {"reach": 0.7}
     finally:
         worker.close()
+
+
+def test_the_built_in_plugins_report_their_dependencies_versions():
+    from lexibench.plugins import get_registry
+    from lexibench.store import environment_info
+
+    env = environment_info(get_registry(refresh=True))
+    assert env["torch"] and env["mani-skill"] and env["sapien"] and env["lexibench"]

@@ -36,7 +36,8 @@ def test_run_writes_manifest_and_records(td_env, tmp_path):
     man = json.loads((out / "manifest.json").read_text())
     assert man["planned"] == man["completed"] == 24 and man["status"] == "complete"
     assert man["config"]["suite_digest"] and man["config_digest"]
-    assert man["environment"]["lexibench"] and man["environment"]["torch"]
+    assert man["environment"]["lexibench"] and man["environment"]["numpy"]
+    assert man["environment"]["testdouble-dep"] == "1.2.3" and "torch" not in man["environment"]  # plugins report theirs
     assert [p["name"] for p in man["plugins"]] == ["testdouble"]
     recs = _records(out)
     assert len(recs) == 24 and len({r["key"] for r in recs}) == 24

@@ -72,3 +72,11 @@ def prepare_arms(arms, suite, profile, progress):
             opts["checkpoint"] = f"zoo:{path.name}"
             progress(f"{arm.name}: using {zoo.summary(zoo.load_card(path))}")
     return None
+
+
+@hookimpl
+def report_versions():
+    """The versions of this plugin's dependencies, for the run manifest."""
+    from lexibench.store import package_version
+
+    return {"torch": package_version("torch"), "safetensors": package_version("safetensors")}

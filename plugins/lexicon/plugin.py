@@ -53,3 +53,11 @@ def _lexiconvla(**options):
     from .wrapper import LexiconVLAWrapper
 
     return LexiconVLAWrapper(**options)
+
+
+@hookimpl
+def report_versions():
+    """The versions of this plugin's dependencies, for the run manifest."""
+    from lexibench.store import package_version
+
+    return {"torch": package_version("torch"), "transformers": package_version("transformers"), "peft": package_version("peft")}

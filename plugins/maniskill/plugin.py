@@ -45,3 +45,11 @@ def register_commands(cli):
     from .demos import demos
 
     cli.add_command(demos)
+
+
+@hookimpl
+def report_versions():
+    """The versions of this plugin's dependencies, for the run manifest."""
+    from lexibench.store import package_version
+
+    return {"mani-skill": package_version("mani-skill"), "sapien": package_version("sapien"), "mplib": package_version("mplib")}
