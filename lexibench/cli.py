@@ -34,6 +34,13 @@ def _seeds(ctx, param, value: str | None):
     return seeds
 
 
+def parse_options(values: tuple[str, ...] | list[str]) -> dict[str, Any]:
+    """``KEY=VALUE`` strings -> a dict, each value read as YAML (``3`` an int, ``true`` a
+    bool, ``[a,b]`` a list, anything else a string); a malformed one is click's one-line
+    usage error. For plugins' commands that take ``--option K=V`` style arguments."""
+    return _options(None, None, tuple(values))
+
+
 def _options(ctx, param, values: tuple[str, ...]) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for v in values:

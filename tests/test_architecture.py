@@ -48,3 +48,20 @@ def test_ruff_finds_nothing():
     r = subprocess.run([_tool("ruff"), "check", "--no-cache", "lexibench", "plugins", "tests", "benchmarks", "scripts",
                         "examples"], cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stdout[-3000:]
+
+
+def test_no_plugin_imports_another_rooms_private_names():
+    # import-linter checks modules; names are checked here: a leading underscore is private
+    # to its module, so no other plugin room and no plugin importing the core may take one
+    import re
+
+    pattern = re.compile(r"from (lexibench(?:_plugins)?(?:\.[a-z_0-9]+)+) import ([^\n(]+|\([^)]*\))")
+    found = []
+    for path in sorted((ROOT / "plugins").rglob("*.py")):
+        room = path.relative_to(ROOT / "plugins").parts[0]
+        for module, names in pattern.findall(path.read_text()):
+            mine = module.startswith(f"lexibench_plugins.{room}")
+            private = [n.strip() for n in re.split(r"[,\s()]+", names) if n.strip().startswith("_")]
+            if private and not mine:
+                found.append(f"{path.relative_to(ROOT)}: from {module} import {', '.join(private)}")
+    assert not found, "\n".join(found)

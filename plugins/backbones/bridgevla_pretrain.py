@@ -191,7 +191,7 @@ def train_heatmaps(backbone, suite_name, demos_dir, per_task, steps, batch_size,
 
     import torch
 
-    from lexibench.cli import _options
+    from lexibench.cli import parse_options
     from lexibench.suite import resolve_suite
 
     from . import registry
@@ -205,7 +205,7 @@ def train_heatmaps(backbone, suite_name, demos_dir, per_task, steps, batch_size,
         raise LexibenchError(f"{out} already holds a checkpoint; choose another --out")
     cls = registry.model_class(backbone)
     cfg = cls.config_cls()
-    overrides = _options(None, None, options)
+    overrides = parse_options(options)
     bad = sorted(set(overrides) - {f.name for f in fields(cfg)})
     if bad:
         raise LexibenchError(f"unknown {backbone} option(s) {bad}")

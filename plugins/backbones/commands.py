@@ -64,13 +64,13 @@ def train_policy(backbone, suite_name, demos_dir, per_task, steps, minutes, out_
                  lexicon_dir, codes_file, subtask_only, adapter_dir, wording, batch_size, lr, seed, no_augment,
                  options, threads, device, stop_after, zoo_entry, init_from, quiet):
     """Train a keyframe backbone on the suite's demos (resumable; checkpoints in safetensors)."""
-    from lexibench.cli import _options
+    from lexibench.cli import parse_options
     from lexibench.errors import LexibenchError
 
     try:
         _train(backbone, suite_name, demos_dir or _default_demos(), per_task, steps, minutes, out_dir, resume,
                subtask_codes, lexicon_dir, codes_file, subtask_only, adapter_dir, wording, batch_size, lr, seed,
-               not no_augment, _options(None, None, options), threads, quiet, device=device, stop_after=stop_after,
+               not no_augment, parse_options(options), threads, quiet, device=device, stop_after=stop_after,
                zoo_entry=zoo_entry, init_from=init_from)
     except LexibenchError as exc:
         raise click.ClickException(str(exc)) from None

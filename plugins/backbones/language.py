@@ -29,7 +29,8 @@ _MODEL = None
 _MEMORY: dict[str, np.ndarray] = {}
 
 
-def _model():
+def minilm():
+    """The one frozen all-MiniLM-L6-v2 of the process (loaded offline from its wheel, on the CPU)."""
     global _MODEL
     if _MODEL is None:
         try:
@@ -59,7 +60,7 @@ def encode(texts: Iterable[str], cache_file: str | Path | None = None) -> np.nda
             import torch
 
             with torch.no_grad():
-                emb = _model().encode(missing, convert_to_numpy=True, normalize_embeddings=True,
+                emb = minilm().encode(missing, convert_to_numpy=True, normalize_embeddings=True,
                                       show_progress_bar=False)
             for t, e in zip(missing, emb):
                 _MEMORY[t] = np.asarray(e, dtype=np.float32)

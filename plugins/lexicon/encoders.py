@@ -95,9 +95,9 @@ class FrozenTextTokenizer(nn.Module):
 @lru_cache(maxsize=1)
 def _minilm():
     # one MiniLM per process, shared with the backbones' instruction encoder
-    from lexibench_plugins.backbones.language import _model
+    from lexibench_plugins.backbones.language import minilm
 
-    model = _model()
+    model = minilm()
     for p in model.parameters():
         p.requires_grad_(False)
     return model

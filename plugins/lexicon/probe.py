@@ -428,15 +428,15 @@ import click  # noqa: E402  (click is a core dependency; kept below the library 
 def probe_cmd(backbone, backbone_options, lexicon, planner, wrapper, suite_name, task_names, n_demos, atom_budget,
               no_full_task, sim_options, out, plot_path):
     """Diagnostic probe: full-task success vs each atomic action executed alone from its demo start state."""
-    from lexibench.cli import _options
+    from lexibench.cli import parse_options
     from lexibench.evaluate import arm_from_cli, results_root
 
     if planner and not lexicon:
         raise LexibenchError("--planner is only used with --lexicon")
-    arm = arm_from_cli(backbone, lexicon, planner, wrapper, _options(None, None, backbone_options))
+    arm = arm_from_cli(backbone, lexicon, planner, wrapper, parse_options(backbone_options))
     tasks = tuple(t.strip() for t in task_names.split(",") if t.strip())
     config = ProbeConfig(suite=suite_name, tasks=tasks, demos=n_demos, atom_budget=atom_budget, arm=arm.to_dict(),
-                         simulator_options=_options(None, None, sim_options), full_task=not no_full_task)
+                         simulator_options=parse_options(sim_options), full_task=not no_full_task)
     run_dir = Path(out) if out else results_root() / f"probe-{backbone}{'-lexicon' if lexicon else ''}"
 
     def progress(task, demo, seg, rec):

@@ -393,13 +393,13 @@ def collect_cmd(suite_name: str, per_task: int, workers: int, out_dir: str | Non
     from lexibench.errors import LexibenchError
     from lexibench.suite import resolve_suite
 
-    from lexibench.cli import _options
+    from lexibench.cli import parse_options
 
     try:
         suite = resolve_suite(suite_name)
     except LexibenchError as exc:
         raise click.ClickException(str(exc)) from None
-    overrides = _options(None, None, sim_options)
+    overrides = parse_options(sim_options)
     out = Path(out_dir) if out_dir else Path("demos") / suite.name
     results = collect(suite_name, per_task, out, workers=workers, tasks=tasks or None,
                       max_attempts=max_attempts, observations=not no_observations, simulator_options=overrides)

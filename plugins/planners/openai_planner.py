@@ -32,7 +32,7 @@ from typing import Any, Mapping, Sequence
 
 from lexibench.errors import LexibenchError
 from lexibench.interfaces import Decision, EpisodeContext, MonitorDecision, Observation, Planner, Subtask
-from lexibench_plugins.lexicon.dataset.llm import _env  # the first set variable of several (shared with the describer)
+from lexibench_plugins.lexicon.dataset.llm import first_env  # shared with the describer
 
 from .prompts import (ReplyError, monitor_system_prompt, monitor_user_prompt, parse_monitor_reply,
                       parse_plan_reply, plan_system_prompt, plan_user_prompt)
@@ -66,9 +66,9 @@ class OpenAIPlanner(Planner):
     def __init__(self, base_url: str | None = None, model: str | None = None, api_key: str | None = None,
                  timeout: float = 30.0, retries: int = 2, backoff: float = 0.5, temperature: float = 0.0,
                  max_tokens: int = 512, json_mode: bool = False, images: bool = True, phrasings: str | None = None):
-        self.base_url = (base_url or _env("LEXIBENCH_LLM_BASE_URL", "OPENAI_BASE_URL") or "").rstrip("/")
-        self.model = model or _env("LEXIBENCH_LLM_MODEL") or ""
-        self._api_key = api_key or _env("LEXIBENCH_LLM_API_KEY", "OPENAI_API_KEY") or ""
+        self.base_url = (base_url or first_env("LEXIBENCH_LLM_BASE_URL", "OPENAI_BASE_URL") or "").rstrip("/")
+        self.model = model or first_env("LEXIBENCH_LLM_MODEL") or ""
+        self._api_key = api_key or first_env("LEXIBENCH_LLM_API_KEY", "OPENAI_API_KEY") or ""
         if not self.base_url:
             raise LexibenchError("openai planner: no endpoint configured (set LEXIBENCH_LLM_BASE_URL or "
                                  "OPENAI_BASE_URL, or the planner option base_url)")

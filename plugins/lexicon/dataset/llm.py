@@ -98,7 +98,8 @@ class EndpointError(LexibenchError):
     """The endpoint failed or replied with something that is not the required JSON shape."""
 
 
-def _env(*names: str) -> str | None:
+def first_env(*names: str) -> str | None:
+    """The value of the first of ``names`` set (non-empty) in the environment, else None."""
     for n in names:
         v = os.environ.get(n)
         if v:
@@ -111,7 +112,7 @@ def endpoint_configured() -> bool:
     # only lexibench's own variable: a machine that happens to set OPENAI_BASE_URL for other
     # tools must not send every demo to the network unasked (`--describer endpoint` still
     # accepts OPENAI_BASE_URL)
-    return _env("LEXIBENCH_LLM_BASE_URL") is not None
+    return first_env("LEXIBENCH_LLM_BASE_URL") is not None
 
 
 def build_request_payload(contexts: Sequence[PhaseContext]) -> dict[str, Any]:
@@ -220,7 +221,7 @@ class EndpointDescriber:
 
     def __init__(self, base_url: str | None = None, api_key: str | None = None, model: str | None = None,
                  timeout: float = 30.0, retries: int = 2, backoff: float = 1.0, temperature: float = 0.7):
-        base_url = base_url or _env("LEXIBENCH_LLM_BASE_URL", "OPENAI_BASE_URL")
+        base_url = base_url or first_env("LEXIBENCH_LLM_BASE_URL", "OPENAI_BASE_URL")
         if not base_url:
             raise LexibenchError("the endpoint describer needs LEXIBENCH_LLM_BASE_URL (or OPENAI_BASE_URL), "
                                  "e.g. https://api.openai.com/v1; use --describer templates without one")
@@ -230,12 +231,12 @@ class EndpointDescriber:
             raise LexibenchError("endpoint timeout must be > 0 and retries >= 0")
         base = base_url.rstrip("/")
         self.url = base if base.endswith("/chat/completions") else base + "/chat/completions"
-        self.model = model or _env("LEXIBENCH_LLM_MODEL") or DEFAULT_MODEL
+        self.model = model or first_env("LEXIBENCH_LLM_MODEL") or DEFAULT_MODEL
         self.timeout = float(timeout)
         self.retries = int(retries)
         self.backoff = float(backoff)
         self.temperature = float(temperature)
-        self.__key = api_key if api_key is not None else _env("LEXIBENCH_LLM_API_KEY", "OPENAI_API_KEY")
+        self.__key = api_key if api_key is not None else first_env("LEXIBENCH_LLM_API_KEY", "OPENAI_API_KEY")
         self.failures = 0  # consecutive failed tasks
 
     def __repr__(self) -> str:  # never shows the key
