@@ -456,6 +456,37 @@ def spec(suite_name, sim_options, as_json):
 
 
 @cli.command()
+@click.option("--suite", "suite_name", default="smoke", show_default=True, help="Suite holding the task.")
+@click.option("--task", "task_name", required=True, help="Task name (as in the suite).")
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True)
+@click.option("--episode", type=click.IntRange(min=0), default=0, show_default=True)
+@click.option("--sim-option", "sim_options", multiple=True, callback=_options, metavar="KEY=VALUE",
+              help="Simulator option (repeatable), overriding the suite's.")
+@click.option("--out", type=click.Path(file_okay=False), default=None,
+              help="Write the images (PNG), the arrays (NPZ), the point cloud (PLY + a picture) and a JSON summary here.")
+def inspect(suite_name, task_name, seed, episode, sim_options, out):
+    """Show one real observation of a task and the context a learned policy gets."""
+    from .inspector import inspect_task
+    from .plugins import get_registry
+    from .suite import resolve_suite
+
+    s = resolve_suite(suite_name)
+    if task_name not in [t.name for t in s.tasks]:  # one line before the simulator starts
+        raise LexibenchError(f"unknown task {task_name!r} for suite {s.name!r} (have: {', '.join(t.name for t in s.tasks)})")
+    sim = get_registry().build("simulator", s.simulator, **{**s.simulator_options, **sim_options})
+    try:
+        sim.check()
+        summary = inspect_task(sim, s, task_name, seed, episode, out)
+    finally:
+        sim.close()
+    click.echo(yaml.safe_dump(summary, sort_keys=False, width=110, allow_unicode=True,
+                              default_flow_style=None).rstrip())
+    if out:
+        click.echo(f"# written to {out}: <camera>_rgb|depth|segmentation.png, observation.npz, point_cloud.ply, "
+                   "point_cloud.png, observation.json")
+
+
+@cli.command()
 @click.argument("file", type=click.Path(dir_okay=False))
 def validate(file):
     """Check a suite file (and, if its simulator is installed, that it knows every task)."""
