@@ -377,7 +377,8 @@ def plugins(as_json):
     for name, error in registry.failed.items():
         click.echo(f"{name} FAILED TO LOAD: {error}")
     for i in infos:
-        click.echo(f"{i.name} {i.version or ''}".rstrip() + (f" ({i.distribution})" if i.distribution else ""))
+        dist = f" ({i.distribution} {i.distribution_version or ''})".replace(" )", ")") if i.distribution else ""
+        click.echo(f"{i.name} {i.version or ''}".rstrip() + dist)
         click.echo(f"  hooks: {', '.join(i.hooks) or '-'}")
         for kind, names in i.registered.items():
             click.echo(f"  {kind}s: {', '.join(names)}")

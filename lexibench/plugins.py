@@ -48,8 +48,9 @@ class PluginInfo:
     """What ``lexibench plugins`` shows about one loaded plugin."""
 
     name: str
-    version: str | None
+    version: str | None  # the plugin module's own ``__version__``, else its distribution's
     distribution: str | None
+    distribution_version: str | None = None
     hooks: list[str] = field(default_factory=list)
     registered: dict[str, list[str]] = field(default_factory=dict)
 
@@ -139,8 +140,9 @@ class Registry:
             dist = self._dists.get(name)
             info = PluginInfo(
                 name=name,
-                version=dist.version if dist else getattr(plugin, "__version__", None),
+                version=getattr(plugin, "__version__", None) or (dist.version if dist else None),
                 distribution=dist.metadata["Name"] if dist else None,
+                distribution_version=dist.version if dist else None,
                 hooks=sorted(h.name for h in self.pm.get_hookcallers(plugin) or []),
             )
             for kind, regs in self._by_kind.items():

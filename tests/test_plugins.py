@@ -18,7 +18,8 @@ def test_entry_point_plugin_is_listed_with_version_hooks_and_registrations(td_en
     infos = {p["name"]: p for p in json.loads(r.stdout)}
     assert set(infos) == {"testdouble"}  # LEXIBENCH_PLUGINS=testdouble keeps the built-ins out
     td = infos["testdouble"]
-    assert td["version"] == "0.0.1" and td["distribution"] == "lexibench-testdouble"
+    assert td["version"] == "0.0.2" and td["distribution"] == "lexibench-testdouble"
+    assert td["distribution_version"] == "0.0.1"
     assert td["hooks"] == ["register_backbones", "register_simulators", "report_versions"]
     assert td["registered"] == {"simulator": ["testdouble"], "backbone": ["oracle", "unreachable"]}
 
