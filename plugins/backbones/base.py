@@ -115,10 +115,10 @@ class KeyframeBackbone(nn.Module):
         return sum(p.numel() for p in self.parameters() if p.requires_grad)
 
 
-def scene_cube(config: BackboneConfig, batch_size: int) -> tuple[torch.Tensor, torch.Tensor]:
-    """(B, 3) centres and (B,) half-sizes of the configured scene cube."""
-    c = torch.tensor(config.scene_centre, dtype=torch.float32).expand(batch_size, 3)
-    return c, torch.full((batch_size,), float(config.scene_half))
+def scene_cube(config: BackboneConfig, batch_size: int, device: Any = None) -> tuple[torch.Tensor, torch.Tensor]:
+    """(B, 3) centres and (B,) half-sizes of the configured scene cube (on ``device``)."""
+    c = torch.tensor(config.scene_centre, dtype=torch.float32, device=device).expand(batch_size, 3)
+    return c, torch.full((batch_size,), float(config.scene_half), device=device)
 
 
 def mlp(dims: list[int], act: type[nn.Module] = nn.GELU) -> nn.Sequential:

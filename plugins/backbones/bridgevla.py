@@ -91,7 +91,7 @@ def text_tokens(batch: Mapping[str, Any], max_tokens: int, mode: str = "tokens")
 
         raise LexibenchError(f"text mode must be 'tokens' or 'sentence', not {mode!r}")
     lang = batch["lang"]
-    return lang[:, None, :].float(), torch.zeros(lang.shape[0], 1, dtype=torch.bool)
+    return lang[:, None, :].float(), torch.zeros(lang.shape[0], 1, dtype=torch.bool, device=lang.device)
 
 
 class BridgeVLABackbone(KeyframeBackbone):
@@ -138,13 +138,14 @@ class BridgeVLABackbone(KeyframeBackbone):
         """Both stages with ground-truth point features (teacher forcing); returns logits and targets."""
         cfg = self.config
         b = batch["points"].shape[0]
-        text, pad = text_tokens(batch, cfg.max_text_tokens, cfg.text)
+        text, pad = (t.to(batch["points"].device) for t in text_tokens(batch, cfg.max_text_tokens, cfg.text))
         memory = self._memory(batch, training=True)
         target = batch["target_pos"].float()
         bins = batch["target_rot_bins"].long()
-        c0, h0 = scene_cube(cfg, b)
+        c0, h0 = scene_cube(cfg, b, batch["points"].device)
         out0 = self._stage(batch, 0, c0, h0, text, pad, memory, point_uv=self._uv(target, c0, h0), rot_teacher=bins)
-        noise = (torch.rand(b, 3) * 2.0 - 1.0) * cfg.stage2_noise
+        # drawn on the CPU generator (its state is in the checkpoint), then moved
+        noise = ((torch.rand(b, 3) * 2.0 - 1.0) * cfg.stage2_noise).to(target.device)
         c1, h1 = target + noise, h0 / cfg.zoom
         out1 = self._stage(batch, 1, c1, h1, text, pad, memory, point_uv=self._uv(target, c1, h1), rot_teacher=bins)
         self._after_forward(batch, out1)
@@ -173,10 +174,11 @@ class BridgeVLABackbone(KeyframeBackbone):
         """Coarse-to-fine: stage-1 point -> zoomed stage 2 -> final point, rotation, gripper, collision."""
         cfg = self.config
         b = batch["points"].shape[0]
-        text, pad = text_tokens(batch, cfg.max_text_tokens, cfg.text)
+        text, pad = (t.to(batch["points"].device) for t in text_tokens(batch, cfg.max_text_tokens, cfg.text))
         memory = self._memory(batch, training=False)
-        c0, h0 = scene_cube(cfg, b)
-        out0 = self._stage(batch, 0, c0, h0, text, pad, memory, point_uv=torch.zeros(b, len(self.views.names), 2))
+        c0, h0 = scene_cube(cfg, b, batch["points"].device)
+        out0 = self._stage(batch, 0, c0, h0, text, pad, memory,
+                           point_uv=torch.zeros(b, len(self.views.names), 2, device=c0.device))
         p0 = recover_point(self.views, heatmap_probs(out0["heatmap"]), c0, h0)
         c1, h1 = p0, h0 / cfg.zoom
         found: dict[str, torch.Tensor] = {}
@@ -206,11 +208,11 @@ class BridgeVLABackbone(KeyframeBackbone):
         """
         cfg = self.config
         b = batch["points"].shape[0]
-        text, pad = text_tokens(batch, cfg.max_text_tokens, cfg.text)
+        text, pad = (t.to(batch["points"].device) for t in text_tokens(batch, cfg.max_text_tokens, cfg.text))
         memory = (None, None)
         centres, omask = batch["object_centres"].float(), batch["object_mask"].bool()
         loss = torch.zeros(())
-        c0, h0 = scene_cube(cfg, b)
+        c0, h0 = scene_cube(cfg, b, batch["points"].device)
         zoom_at = centres[torch.arange(b), batch["zoom_object"].long()]
         c1, h1 = zoom_at, h0 / cfg.zoom
         for stage, (c, h) in enumerate(((c0, h0), (c1, h1))):

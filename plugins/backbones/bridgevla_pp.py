@@ -99,12 +99,14 @@ class BridgeVLAPPBackbone(BridgeVLABackbone):
         return slots
 
     def _tokens(self, summaries: torch.Tensor, valid: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """(B, M, 2d) summaries, newest LAST, + (B, M) validity -> memory tokens and padding mask."""
+        """(B, M, 2d) summaries, newest LAST, + (B, M) validity (both assembled on the host) ->
+        memory tokens and padding mask on the model's device."""
+        device = self.age_embed.device
+        empty = not bool(valid.any())  # decided on the host: an all-empty memory adds no tokens
         age = self.age_embed.flip(0)[None]  # position M-1 (newest) gets age 1
-        tokens = self.net.memory_token(summaries) + age
-        pad = ~valid
-        # an all-empty memory (first keyframes, or no bank) adds no tokens: same result, less work
-        if bool(pad.all()):
+        tokens = self.net.memory_token(summaries.to(device)) + age
+        pad = ~valid.to(device)
+        if empty:
             return tokens[:, :0], pad[:, :0]
         return tokens, pad
 
@@ -118,6 +120,7 @@ class BridgeVLAPPBackbone(BridgeVLABackbone):
             if not banked:
                 return self._tokens(summaries, valid)
             idx = batch["sample_index"]
+            idx = idx.cpu() if hasattr(idx, "cpu") else idx
             prev = self._history[np.asarray(idx, dtype=np.int64)]  # (B, M) oldest first, -1 pads at the end
             for i in range(b):
                 p = [int(j) for j in prev[i] if j >= 0][-m:]
@@ -130,7 +133,7 @@ class BridgeVLAPPBackbone(BridgeVLABackbone):
                 self.memory_steps += 1
             return self._tokens(summaries, valid)
         slots = self._slots(batch)
-        first = batch["proprio"][:, KEYFRAME_FIELD] <= 0  # keyframe index 0: an episode starts
+        first = (batch["proprio"][:, KEYFRAME_FIELD] <= 0).cpu()  # keyframe index 0: an episode starts
         for i, s in enumerate(slots):
             if bool(first[i]):
                 self._episode[s] = []
@@ -147,15 +150,15 @@ class BridgeVLAPPBackbone(BridgeVLABackbone):
         idx = batch.get("sample_index")
         if idx is None or self._bank is None:
             return
-        idx = torch.as_tensor(np.asarray(idx, dtype=np.int64))
-        self._bank[idx] = out["summary"].detach().float()
+        idx = torch.as_tensor(np.asarray(idx.cpu() if hasattr(idx, "cpu") else idx, dtype=np.int64))
+        self._bank[idx] = out["summary"].detach().float().cpu()  # the bank lives on the host
         self._bank_filled[idx] = True
 
     def _after_predict(self, batch: Mapping[str, Any], out: Mapping[str, torch.Tensor]) -> None:
         if self._bank is not None and batch.get("sample_index") is not None:
             return  # a training sample, not a live episode
         for i, s in enumerate(self._slots(batch)):
-            self._episode[s].append(out["summary"][i].detach().clone())
+            self._episode[s].append(out["summary"][i].detach().cpu().clone())
             del self._episode[s][:-self.config.memory_size]
 
 

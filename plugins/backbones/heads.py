@@ -25,7 +25,7 @@ def gaussian_targets(views: ViewSet, target: torch.Tensor, centre: torch.Tensor,
     """(B, V, H, W) soft targets (each view sums to 1) for the world points ``target`` (B, 3)."""
     res = views.resolution
     uvd = views.project(target[:, None, :], centre, half)[:, :, 0]  # (B, V, 3)
-    grid = torch.arange(res, dtype=target.dtype)
+    grid = torch.arange(res, dtype=target.dtype, device=target.device)
     du = (grid.view(1, 1, 1, res) - uvd[..., 0, None, None]) ** 2
     dv = (grid.view(1, 1, res, 1) - uvd[..., 1, None, None]) ** 2
     g = torch.exp(-(du + dv) / (2.0 * sigma ** 2))
@@ -66,19 +66,20 @@ def recover_point(views: ViewSet, probs: torch.Tensor, centre: torch.Tensor, hal
     a ``fine``^3 grid spanning one coarse cell around it.
     """
     b = probs.shape[0]
-    lin = (torch.arange(coarse, dtype=probs.dtype) + 0.5) / coarse * 2.0 - 1.0
+    lin = (torch.arange(coarse, dtype=probs.dtype, device=probs.device) + 0.5) / coarse * 2.0 - 1.0
     gx, gy, gz = torch.meshgrid(lin, lin, lin, indexing="ij")
     unit = torch.stack([gx, gy, gz], dim=-1).view(1, -1, 3)
     cand = centre[:, None, :] + unit * half.view(-1, 1, 1)
     score = sample_views(views, probs, cand, centre, half)
-    best = cand[torch.arange(b), score.argmax(dim=1)]  # (B, 3)
+    rows = torch.arange(b, device=probs.device)
+    best = cand[rows, score.argmax(dim=1)]  # (B, 3)
     step = 2.0 * half / coarse
-    off = torch.linspace(-1.0, 1.0, fine, dtype=probs.dtype)
+    off = torch.linspace(-1.0, 1.0, fine, dtype=probs.dtype, device=probs.device)
     fx, fy, fz = torch.meshgrid(off, off, off, indexing="ij")
     local = torch.stack([fx, fy, fz], dim=-1).view(1, -1, 3) * step.view(-1, 1, 1)
     cand2 = best[:, None, :] + local
     score2 = sample_views(views, probs, cand2, centre, half)
-    return cand2[torch.arange(b), score2.argmax(dim=1)]
+    return cand2[rows, score2.argmax(dim=1)]
 
 
 def rotation_loss(logits: torch.Tensor, bins: torch.Tensor) -> torch.Tensor:

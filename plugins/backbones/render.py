@@ -64,7 +64,7 @@ class ViewSet:
         ``centre`` is (B, 3) and ``half`` (B,) (each sample its own cube: RVT-2 zooms).
         """
         res = self.resolution
-        rel = xyz - centre[:, None, :]  # (B, N, 3)
+        rel = xyz - centre[:, None, :].to(xyz.device)  # (B, N, 3)
         cam = torch.einsum("vij,bnj->bvni", self.rotations.to(xyz), rel)  # (B, V, N, 3)
         h = half.view(-1, 1, 1)
         u = (cam[..., 0] / h + 1.0) * 0.5 * res - 0.5
@@ -100,18 +100,19 @@ def render_views(views: ViewSet, points: torch.Tensor, mask: torch.Tensor, centr
     depth = uvd[..., 2] / (2.0 * half.view(-1, 1, 1))
     inside = ((xyz - centre[:, None]).abs() <= half.view(-1, 1, 1)).all(-1) & mask  # (B, N)
     valid = inside[:, None, :] & (col >= 0) & (col < res) & (row >= 0) & (row < res)
-    flat = (torch.arange(b * v_count).view(b, v_count, 1) * (res * res) + row.clamp(0, res - 1) * res
+    dev = points.device
+    flat = (torch.arange(b * v_count, device=dev).view(b, v_count, 1) * (res * res) + row.clamp(0, res - 1) * res
             + col.clamp(0, res - 1))
     flat = torch.where(valid, flat, torch.full_like(flat, b * v_count * res * res))  # dump bucket
     total = b * v_count * res * res + 1
     # nearest point per pixel: max of -depth; ties keep any one of the tied points
-    zbuf = torch.full((total,), -float("inf"), dtype=points.dtype)
+    zbuf = torch.full((total,), -float("inf"), dtype=points.dtype, device=dev)
     zbuf.scatter_reduce_(0, flat.reshape(-1), (-depth).reshape(-1), reduce="amax", include_self=True)
     winner = valid & ((-depth) >= zbuf[flat])
     wb, wv, wn = winner.nonzero(as_tuple=True)  # gather only the winning points' features
     norm_xyz = (xyz[wb, wn] - centre[wb]) / half[wb, None]
     vals = torch.cat([rgb[wb, wn], depth[wb, wv, wn, None], torch.ones_like(norm_xyz[:, :1]), norm_xyz], dim=1)
-    img = torch.zeros((total, RENDER_CHANNELS), dtype=points.dtype)
+    img = torch.zeros((total, RENDER_CHANNELS), dtype=points.dtype, device=dev)
     img[:, 3] = 1.0  # empty pixels read as "far"
     img[flat[wb, wv, wn]] = vals
     img = img[:-1].view(b, v_count, res, res, RENDER_CHANNELS)
