@@ -40,8 +40,8 @@ __all__ = ["PerActConfig", "PerActBackbone", "MODEL_CLASS", "target_voxels", "ga
 def _voxel_coords(pos: torch.Tensor, bounds, grid: int) -> torch.Tensor:
     """(B, 3) continuous voxel coordinates of world points (B, 3): 0 at the box's lower
     corner, ``grid`` at its upper one (not clamped)."""
-    lo = torch.tensor(bounds[0], dtype=torch.float32)
-    hi = torch.tensor(bounds[1], dtype=torch.float32)
+    lo = torch.tensor(bounds[0], dtype=torch.float32, device=pos.device)
+    hi = torch.tensor(bounds[1], dtype=torch.float32, device=pos.device)
     return (pos.float() - lo) / (hi - lo) * grid
 
 
@@ -61,7 +61,7 @@ def gaussian_voxel_targets(pos: torch.Tensor, bounds, grid: int, sigma: float) -
     normalised to sum to one over the grid (flattened in the (x, y, z) order of
     :func:`target_voxels`). Points outside the box are clamped onto it first."""
     cont = torch.clamp(_voxel_coords(pos, bounds, grid), 0.0, float(grid))          # (B, 3)
-    centres = torch.arange(grid, dtype=torch.float32) + 0.5                        # (G,)
+    centres = torch.arange(grid, dtype=torch.float32, device=pos.device) + 0.5     # (G,)
     axis = torch.exp(-0.5 * ((centres[None, None] - cont[:, :, None]) / sigma) ** 2)  # (B, 3, G)
     axis = axis / axis.sum(-1, keepdim=True)                                        # separable: the product sums to one
     return (axis[:, 0, :, None, None] * axis[:, 1, None, :, None] * axis[:, 2, None, None, :]).flatten(1)
@@ -91,7 +91,7 @@ class PerActBackbone(KeyframeBackbone):
         """Voxel logits, offsets and discrete logits of a batch; with ``rot_readout="local"``
         the discrete heads read the target voxel (``teacher``, training) or the best one."""
         cfg = self.config
-        text, pad = text_tokens(batch, cfg.max_text_tokens, cfg.text)
+        text, pad = (t.to(batch["points"].device) for t in text_tokens(batch, cfg.max_text_tokens, cfg.text))
         hook = (lambda t: self.inject_tokens(t, batch)) if self.injection_active(batch) else None
         point = None
         if teacher and cfg.rot_readout == "local":
@@ -111,8 +111,8 @@ class PerActBackbone(KeyframeBackbone):
         else:
             trans = F.cross_entropy(out["q"], flat)
         b = flat.shape[0]
-        off = out["offset"][torch.arange(b), :, flat]  # (B, 3)
-        off_loss = (off - offset).abs().sum(-1).mean() if cfg.offset_head else torch.zeros(())
+        off = out["offset"][torch.arange(b, device=flat.device), :, flat]  # (B, 3)
+        off_loss = (off - offset).abs().sum(-1).mean() if cfg.offset_head else torch.zeros((), device=flat.device)
         parts = {"trans": trans, "offset": off_loss, **discrete_losses(out, batch)}
         return (trans + off_loss + parts["rot"] + parts["grip"] + parts["coll"],
                 {k: float(v.detach()) for k, v in parts.items()})
@@ -123,7 +123,7 @@ class PerActBackbone(KeyframeBackbone):
         out = self.forward(batch, teacher=False)
         best = out["q"].argmax(-1)
         b = best.shape[0]
-        pos = self.centres[best] + out["offset"][torch.arange(b), :, best] * self.voxel_size
+        pos = self.centres.to(best.device)[best] + out["offset"][torch.arange(b, device=best.device), :, best] * self.voxel_size
         return {"position": pos, "rot_bins": out["rot_logits"].argmax(-1),
                 "gripper_open": out["grip_logits"].argmax(-1) == 1,
                 "ignore_collisions": out["coll_logits"].argmax(-1) == 1}

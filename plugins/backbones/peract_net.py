@@ -55,11 +55,12 @@ def voxelize(points: torch.Tensor | np.ndarray, bounds: Sequence[Sequence[float]
     upper face belongs to the last voxel.
     """
     pts = torch.as_tensor(np.asarray(points) if not isinstance(points, torch.Tensor) else points, dtype=torch.float32)
-    lo = torch.as_tensor(np.asarray(bounds[0], dtype=np.float32))
-    hi = torch.as_tensor(np.asarray(bounds[1], dtype=np.float32))
+    dev = pts.device
+    lo = torch.as_tensor(np.asarray(bounds[0], dtype=np.float32), device=dev)
+    hi = torch.as_tensor(np.asarray(bounds[1], dtype=np.float32), device=dev)
     g = int(grid)
-    out = torch.zeros(VOXEL_CHANNELS, g, g, g)
-    axis = torch.linspace(0.0, 1.0, g) if g > 1 else torch.zeros(1)
+    out = torch.zeros(VOXEL_CHANNELS, g, g, g, device=dev)
+    axis = torch.linspace(0.0, 1.0, g, device=dev) if g > 1 else torch.zeros(1, device=dev)
     ii, jj, kk = torch.meshgrid(axis, axis, axis, indexing="ij")
     out[7], out[8], out[9] = ii, jj, kk
     if pts.numel() == 0:
@@ -72,11 +73,11 @@ def voxelize(points: torch.Tensor | np.ndarray, bounds: Sequence[Sequence[float]
     unit = (xyz - lo) / (hi - lo)
     idx = torch.clamp((unit * g).long(), 0, g - 1)
     flat = (idx[:, 0] * g + idx[:, 1]) * g + idx[:, 2]
-    count = torch.zeros(g ** 3).index_add_(0, flat, torch.ones(flat.shape[0]))
+    count = torch.zeros(g ** 3, device=dev).index_add_(0, flat, torch.ones(flat.shape[0], device=dev))
     feats = torch.cat([unit, rgb], 1)
-    sums = torch.zeros(g ** 3, 6).index_add_(0, flat, feats)
+    sums = torch.zeros(g ** 3, 6, device=dev).index_add_(0, flat, feats)
     occ = count > 0
-    means = torch.where(occ[:, None], sums / count.clamp(min=1)[:, None], torch.zeros(()))
+    means = torch.where(occ[:, None], sums / count.clamp(min=1)[:, None], torch.zeros((), device=dev))
     out[:6] = means.t().reshape(6, g, g, g)
     out[6] = occ.float().reshape(g, g, g)
     return out
@@ -199,12 +200,14 @@ class PerActNet(nn.Module):
         txt = self.txt_proj(text) + self.type_embed[1]
         prop = (self.prop_proj(proprio) + self.type_embed[2])[:, None]
         inputs = [tok, txt, prop]
-        pads = [torch.zeros(b, tok.shape[1], dtype=torch.bool), text_pad.bool(), torch.zeros(b, 1, dtype=torch.bool)]
+        dev = tok.device
+        pads = [torch.zeros(b, tok.shape[1], dtype=torch.bool, device=dev), text_pad.bool(),
+                torch.zeros(b, 1, dtype=torch.bool, device=dev)]
         kv, pad = torch.cat(inputs, 1), torch.cat(pads, 1)
         if token_hook is not None:
             kv, n_extra = token_hook(kv)
             if n_extra:
-                pad = torch.cat([pad, torch.zeros(b, n_extra, dtype=torch.bool)], 1)
+                pad = torch.cat([pad, torch.zeros(b, n_extra, dtype=torch.bool, device=dev)], 1)
         lat = self.encode(self.latents[None].expand(b, -1, -1), kv, pad)
         lat = self.latent_stack(lat)
         dec = self.decode(tok, lat)                             # patch tokens read the latents back
@@ -212,14 +215,14 @@ class PerActNet(nn.Module):
         vox = torch.cat([up, s], 1)
         head = self.q_head(vox).flatten(2)                      # (B, 1|4, G^3)
         q = head[:, 0]
-        offset = (torch.sigmoid(head[:, 1:4]) - 0.5) if cfg.offset_head else torch.zeros(b, 3, q.shape[1])
+        offset = (torch.sigmoid(head[:, 1:4]) - 0.5) if cfg.offset_head else torch.zeros(b, 3, q.shape[1], device=dev)
         feats = [lat.max(1).values, vox.flatten(2).max(2).values]
         if cfg.rot_readout == "local":
             idx = q.argmax(-1) if point_index is None else point_index
             gg, p = cfg.grid, cfg.patch
             i, j, k = idx // (gg * gg), idx // gg % gg, idx % gg
             patch = ((i // p) * g + j // p) * g + k // p
-            rows = torch.arange(b)
+            rows = torch.arange(b, device=dev)
             feats += [dec[rows, patch], vox.flatten(2)[rows, :, idx]]
         h = self.feat_mlp(torch.cat(feats, -1))
         return {"q": q, "offset": offset, "rot": self.rot(h).view(b, 3, cfg.num_rotation_bins),

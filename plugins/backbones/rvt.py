@@ -49,7 +49,7 @@ class RVT(KeyframeBackbone):
     def forward(self, batch: Mapping[str, Any]) -> dict[str, torch.Tensor]:
         """Render, attend, decode: heatmap logits (B, V, R, R) and discrete-head logits."""
         b = batch["points"].shape[0]
-        centre, half = scene_cube(self.config, b)
+        centre, half = scene_cube(self.config, b, batch["points"].device)
         images = render_views(self.views, batch["points"], batch["point_mask"], centre, half)
         out = self.core(images, batch["lang"], batch["proprio"], lambda s: self.inject_tokens(s, batch))
         pooled = heatmap_pooled_features(out["features"], out["heatmap"])

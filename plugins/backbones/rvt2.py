@@ -97,7 +97,7 @@ class RVT2(KeyframeBackbone):
     def forward(self, batch: Mapping[str, Any]) -> dict[str, torch.Tensor]:
         """Both stages; heads read stage-2 features at the true point (training) or the prediction."""
         b = batch["points"].shape[0]
-        centre, half = scene_cube(self.config, b)
+        centre, half = scene_cube(self.config, b, batch["points"].device)
         coarse = self._stage(self.coarse, self.coarse_views, batch, centre, half)
         centre2 = self._fine_centre(batch, coarse["heatmap"], centre, half)
         half2 = half / self.config.zoom

@@ -18,7 +18,19 @@ def _meta_nonzero():
         yield
 
 
-@pytest.mark.parametrize("name,injector", [("bridgevla", False), ("bridgevla", True)])
+SMALL = {
+    "bridgevla": dict(image_size=16, image_encoder="random", dim=32, depth=1, heads=2, max_text_tokens=8),
+    "rvt": dict(resolution=16, patch=4, d_model=32, heads=2, view_layers=1, cross_layers=1, feat_channels=8,
+                head_hidden=32),
+    "rvt2": dict(resolution=16, patch=4, fine_resolution=16, fine_patch=4, d_model=32, heads=2, view_layers=1,
+                 cross_layers=1, feat_channels=8, head_hidden=32, bin_embed=8),
+    "peract": dict(grid=8, stem_channels=4, patch=4, dim=32, num_latents=8, latent_layers=1, heads=2,
+                   max_text_tokens=8, voxel_bounds=((-0.4, -0.4, 0.0), (0.4, 0.4, 0.4))),
+}
+
+
+@pytest.mark.parametrize("name,injector", [("bridgevla", False), ("bridgevla", True), ("rvt", True), ("rvt2", False),
+                                           ("peract", True)])
 def test_forward_and_predict_keep_every_tensor_on_the_batchs_device(name, injector, synthetic, lang_table):
     from lexibench_plugins.backbones.injector import InjectorConfig
     from lexibench_plugins.backbones.registry import model_class
@@ -26,8 +38,7 @@ def test_forward_and_predict_keep_every_tensor_on_the_batchs_device(name, inject
     from lexibench_plugins.backbones.training import _to_device
 
     cls = model_class(name)
-    cfg = cls.config_cls(image_size=16, image_encoder="random", dim=32, depth=1, heads=2, max_text_tokens=8,
-                         num_points=256)
+    cfg = cls.config_cls(**SMALL[name], num_points=256)
     inj = InjectorConfig(code_dim=8, num_detail=2) if injector else None
     model = cls(cfg, inj).to("meta")
     cond = None
