@@ -1,0 +1,211 @@
+format: lexibench-zoo-card/1
+name: bridgevla-seen
+kind: policy
+backbone: bridgevla
+suite: seen
+description: BridgeVLA-style keyframe policy at CPU scale (frozen EfficientNet-Lite0 view tower and MiniLM text
+  tokens, a 4-layer 96-d fusion Transformer, 590,141 trainable parameters; docs/backbones-vla.md) trained on the
+  18 seen tasks' expert demos, 20 per task
+status: training
+training:
+  command: lexibench train policy --backbone bridgevla --suite seen --demos DEMOS --steps 30000 --lr 1e-3 --seed
+    0 --zoo bridgevla-seen --threads 1 --stop-after 128 --quiet
+  data:
+    suite: seen
+    tasks:
+    - close_jar
+    - light_bulb_in
+    - open_drawer
+    - place_cups
+    - place_shape_in_shape_sorter
+    - push_buttons
+    - put_groceries_in_cupboard
+    - reach_and_drag
+    - slide_block_to_color_target
+    - stack_blocks
+    - place_wine_at_rack_location
+    - sweep_to_dustpan_of_size
+    - insert_onto_square_peg
+    - meat_off_grill
+    - put_item_in_drawer
+    - put_money_in_safe
+    - stack_cups
+    - turn_tap
+    demos_per_task: 20
+    per_task: null
+    samples: 2336
+    regenerate: lexibench demos collect --suite seen --per-task 20 --workers 2 --out DEMOS
+  schedule:
+    steps_planned: 30000
+    steps_done: 7981
+    batch_size: 16
+    lr: 0.001
+    weight_decay: 0.0001
+    warmup_steps: 100
+    decay: cosine to 10% over steps_planned
+    seed: 0
+    augment: true
+  stints:
+  - start_step: 0
+    end_step: 2668
+    wall_s: 2461.9
+    machine: 2 CPU cores, 24 GiB, x86_64
+    device: cpu
+    threads: 1
+    commit: c53042dddcff
+    date: '2026-12-20T12:08:49+00:00'
+    command: lexibench train policy --backbone bridgevla --suite seen --demos DEMOS --steps 30000 --lr 1e-3 --seed
+      0 --zoo bridgevla-seen --threads 1 --stop-after 128 --quiet
+  - start_step: 2668
+    end_step: 7981
+    wall_s: 3121.6
+    machine: 2 CPU cores, 24 GiB, x86_64
+    device: cpu
+    threads: 2
+    commit: 0045b0874085-dirty
+    date: '2026-12-20T13:01:04+00:00'
+    command: lexibench train policy --backbone bridgevla --suite seen --demos DEMOS --steps 30000 --lr 1e-3 --seed
+      0 --zoo bridgevla-seen --threads 2 --stop-after 52 --quiet
+evaluation:
+  step: 7981
+  command: lexibench run --suite seen --backbone bridgevla --backbone-option checkpoint=zoo:bridgevla-seen --seeds
+    0,1,2 --episodes 5 && lexibench run --suite unseen --backbone bridgevla --backbone-option checkpoint=zoo:bridgevla-seen
+    --seeds 0,1,2 --episodes 5
+  plan:
+    suite: seen+unseen
+    seeds:
+    - 0
+    - 1
+    - 2
+    episodes: 5
+    tasks: 26
+  groups:
+    unseen:
+      mean: 27.5
+      std: 4.33
+    seen:
+      mean: 37.41
+      std: 1.7
+    overall:
+      mean: 34.36
+      std: 2.47
+  tasks:
+    close_jar:
+      mean: 33.33
+      std: 23.09
+    light_bulb_in:
+      mean: 33.33
+      std: 11.55
+    open_drawer:
+      mean: 80.0
+      std: 20.0
+    place_cups:
+      mean: 0.0
+      std: 0.0
+    place_shape_in_shape_sorter:
+      mean: 33.33
+      std: 23.09
+    push_buttons:
+      mean: 26.67
+      std: 30.55
+    put_groceries_in_cupboard:
+      mean: 100.0
+      std: 0.0
+    reach_and_drag:
+      mean: 0.0
+      std: 0.0
+    slide_block_to_color_target:
+      mean: 13.33
+      std: 11.55
+    stack_blocks:
+      mean: 20.0
+      std: 0.0
+    place_wine_at_rack_location:
+      mean: 26.67
+      std: 11.55
+    sweep_to_dustpan_of_size:
+      mean: 0.0
+      std: 0.0
+    insert_onto_square_peg:
+      mean: 0.0
+      std: 0.0
+    meat_off_grill:
+      mean: 100.0
+      std: 0.0
+    put_item_in_drawer:
+      mean: 20.0
+      std: 20.0
+    put_money_in_safe:
+      mean: 73.33
+      std: 11.55
+    stack_cups:
+      mean: 13.33
+      std: 11.55
+    turn_tap:
+      mean: 100.0
+      std: 0.0
+    close_drawer:
+      mean: 26.67
+      std: 30.55
+    open_jar:
+      mean: 0.0
+      std: 0.0
+    pick_up_cup:
+      mean: 73.33
+      std: 11.55
+    phone_on_base:
+      mean: 0.0
+      std: 0.0
+    basketball_in_hoop:
+      mean: 0.0
+      std: 0.0
+    put_knife_on_chopping_board:
+      mean: 0.0
+      std: 0.0
+    lamp_on:
+      mean: 26.67
+      std: 23.09
+    press_switch:
+      mean: 93.33
+      std: 11.55
+  date: '2026-12-20T13:14:31+00:00'
+  commit: 0d8dfa002c22
+  runs:
+  - bvla-seen-7981
+  - bvla-unseen-7981
+history:
+- step: 7981
+  date: '2026-12-20T13:14:31+00:00'
+  evaluation: unseen 27.5 ± 4.3, seen 37.4 ± 1.7, overall 34.4 ± 2.5 (seen+unseen, 3 seeds x 5 episodes)
+  note: 'first zoo entry: two stints, lr still 0.86x its peak (cosine over the planned 30,000 steps)'
+config:
+  scene_centre:
+  - 0.0
+  - 0.0
+  - 0.3
+  scene_half: 0.45
+  num_points: 8192
+  cameras:
+  - front
+  - wrist
+  num_rotation_bins: 72
+  text_dim: 384
+  image_size: 64
+  views:
+  - top
+  - front
+  - right
+  image_encoder: efficientnet-lite0
+  channels_last: true
+  max_text_tokens: 24
+  text: tokens
+  dim: 96
+  depth: 4
+  heads: 4
+  mlp_ratio: 2.0
+  proprio_dim: 27
+  zoom: 4.0
+  stage2_noise: 0.03
+  memory_size: 0
+module: lexibench_plugins.backbones.bridgevla
+subtask_codes: false
