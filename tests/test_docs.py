@@ -15,7 +15,7 @@ DIARY = re.compile(r"\b[Ss]ession" + r"s? \d+")
 def _files():
     docs = [ROOT / "README.md", ROOT / "CONTRIBUTING.md", *sorted((ROOT / "docs").rglob("*.md"))]
     code = [p for d in ("lexibench", "plugins", "tests", "benchmarks", "scripts", "examples", "zoo")
-            for p in sorted((ROOT / d).rglob("*")) if p.suffix in (".py", ".sh", ".md", ".yaml", ".toml")]
+            for p in sorted((ROOT / d).rglob("*")) if p.suffix in (".py", ".sh", ".md", ".yaml", ".toml", ".json")]
     return docs + code + [ROOT / "Makefile", ROOT / "pyproject.toml", ROOT / ".ci" / "run"]
 
 

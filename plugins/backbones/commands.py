@@ -173,7 +173,7 @@ def _train(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, r
     out = Path(out_dir) if out_dir else policies_dir(backbone) / f"{suite.name}-{digest}"
     if resume and (out / "checkpoint.json").exists():
         read_meta(out)  # a corrupt checkpoint fails here with one line
-    extra = {"train": {"suite": suite.name, "demos": str(demos_dir), "per_task": per_task,
+    extra = {"train": {"suite": suite.name, "demos": "DEMOS" if zoo_entry else str(demos_dir), "per_task": per_task,
                        "demos_per_task": samples.meta.get("demos_per_task"), "key": samples.meta.get("key"),
                        "subtask_codes": bool(subtask_codes), "subtask_only": bool(subtask_only),
                        "adapter": str(adapter_dir) if adapter_dir else None,
