@@ -23,7 +23,7 @@ import pandas as pd
 from scipy.stats import binomtest
 
 from .errors import LexibenchError
-from .store import iter_runs
+from .store import check_evaluation_manifest, iter_runs
 
 GROUPS = ("unseen", "seen", "overall")
 GROUP_TITLES = {"unseen": "Unseen", "seen": "Seen", "overall": "Overall"}
@@ -74,14 +74,14 @@ def load_results(run_dirs: Iterable[str]) -> Results:
     manifests: dict[str, dict[str, Any]] = {}
     runs = list(iter_runs(list(run_dirs)))
     arm_counts: dict[str, int] = {}
-    for _, manifest, _ in runs:
-        for arm in manifest["config"]["arms"]:
+    for path, manifest, _ in runs:
+        for arm in check_evaluation_manifest(path, manifest)["arms"]:
             arm_counts[arm["name"]] = arm_counts.get(arm["name"], 0) + 1
     outside: dict[str, int] = {}
     for path, manifest, records in runs:
         run_id = manifest.get("run_id", path.name)
         manifests[run_id] = manifest
-        cfg = manifest["config"]
+        cfg = check_evaluation_manifest(path, manifest)
         tasks = [t["name"] for t in cfg["suite"]["tasks"] if cfg.get("tasks") is None or t["name"] in cfg["tasks"]]
         task_pos = {t: i for i, t in enumerate(tasks)}
         seed_pos = {int(s): i for i, s in enumerate(cfg["seeds"])}

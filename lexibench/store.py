@@ -262,11 +262,18 @@ def load_manifest(path: str | os.PathLike) -> dict[str, Any]:
         raise RunStoreError(f"{p}: unreadable manifest ({exc})") from None
     if not isinstance(data, dict) or not isinstance(data.get("config"), dict):
         raise RunStoreError(f"{p}: not a lexibench manifest")
-    cfg = data["config"]
+    return data
+
+
+def check_evaluation_manifest(path: str | os.PathLike, manifest: dict[str, Any]) -> dict[str, Any]:
+    """The configuration of an evaluation run's manifest (suite, seeds, episodes, arms), or a
+    one-line RunStoreError when it is damaged (other run kinds, e.g. the probe's, differ)."""
+    cfg = manifest["config"]
     missing = [k for k in ("suite", "seeds", "episodes", "arms") if k not in cfg]
     if missing or not isinstance(cfg.get("arms"), list) or not isinstance(cfg.get("suite"), dict):
-        raise RunStoreError(f"{p}: damaged manifest (config lacks {', '.join(missing) or 'a valid arms/suite'})")
-    return data
+        raise RunStoreError(f"{Path(path) / MANIFEST}: damaged manifest (config lacks "
+                            f"{', '.join(missing) or 'a valid arms/suite'})")
+    return cfg
 
 
 def iter_runs(paths: list[str]) -> Iterator[tuple[Path, dict[str, Any], list[dict[str, Any]]]]:
