@@ -551,8 +551,7 @@ def zoo_list(as_json):
     for c in cards:
         sched = c["training"]["schedule"]
         ev = c.get("evaluation") or {}
-        measured = ", ".join(f"{g} {v['mean']:.1f}" + (f" ± {v['std']:.1f}" if v.get("std") is not None else "")
-                             for g, v in ev.get("groups", {}).items() if g != "overall")
+        measured = zoo_mod.format_groups((g, v) for g, v in ev.get("groups", {}).items() if g != "overall")
         planned = sched.get("steps_planned")
         rows.append([c["name"], c["kind"], c.get("backbone") or "-", c.get("suite") or "-",
                      f"{sched['steps_done']:,}" + (f"/{planned:,}" if planned else ""), measured or "-", c["status"]])

@@ -193,6 +193,12 @@ def find(kind: str, backbone: str | None = None, suite: str | None = None, **mat
     return None
 
 
+def format_groups(groups: Iterable[tuple[str, Mapping[str, Any]]]) -> str:
+    """``"seen 37.4 ± 1.7, unseen 27.5 ± 4.3"`` from (group, {mean, std}) pairs (no std: mean alone)."""
+    return ", ".join(f"{g} {v['mean']:.1f}" + (f" ± {v['std']:.1f}" if v.get("std") is not None else "")
+                     for g, v in groups)
+
+
 def summary(card: Mapping[str, Any]) -> str:
     """One line: name, steps, measured groups."""
     sched = card["training"]["schedule"]
@@ -200,8 +206,7 @@ def summary(card: Mapping[str, Any]) -> str:
     steps = f"{sched['steps_done']:,}" + (f"/{planned:,}" if planned else "") + " steps"
     ev = card.get("evaluation")
     if ev:
-        groups = ", ".join(f"{g} {v['mean']:.1f}" + (f" ± {v['std']:.1f}" if v.get("std") is not None else "")
-                           for g, v in ev["groups"].items() if g != "overall" or len(ev["groups"]) == 1)
+        groups = format_groups((g, v) for g, v in ev["groups"].items() if g != "overall" or len(ev["groups"]) == 1)
         plan = ev["plan"]
         measured = f"{groups} ({len(plan['seeds'])} seeds x {plan['episodes']} episodes, step {ev['step']:,})"
     else:
@@ -318,8 +323,7 @@ def record_evaluation(name: str, evaluation: Mapping[str, Any], note: str | None
     """Make ``evaluation`` the entry's current one and add a history line."""
     card = load_card(name)
     card["evaluation"] = dict(evaluation)
-    groups = ", ".join(f"{g} {v['mean']:.1f}" + (f" ± {v['std']:.1f}" if v.get("std") is not None else "")
-                       for g, v in evaluation["groups"].items())
+    groups = format_groups(evaluation["groups"].items())
     plan = evaluation["plan"]
     line: dict[str, Any] = {"step": int(evaluation["step"]), "date": evaluation["date"],
                             "evaluation": f"{groups} ({plan['suite']}, {len(plan['seeds'])} seeds x "
