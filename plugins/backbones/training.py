@@ -309,9 +309,6 @@ def train(name: str, samples: SampleSet, config: Any, out_dir: str | Path, optio
     autocast = (torch.autocast("cuda", dtype=torch.bfloat16) if device == "cuda"
                 else contextlib.nullcontext())
 
-    def rng_state():
-        return torch.get_rng_state()
-
     previous = _stop_on_sigterm()
     bar = None
     if progress:
@@ -348,10 +345,10 @@ def train(name: str, samples: SampleSet, config: Any, out_dir: str | Path, optio
                 bar.update(tid, completed=step if options.steps else min(elapsed, options.minutes * 60),
                            info=" ".join(f"{k}={v:.3f}" for k, v in last.items()))
             if options.save_every and step % options.save_every == 0:
-                save_checkpoint(out, model, optim, meta_now(False), rng_state())
+                save_checkpoint(out, model, optim, meta_now(False), torch.get_rng_state())
                 t_last = time.perf_counter()  # checkpoint writes do not eat the budget
     except KeyboardInterrupt:
-        save_checkpoint(out, model, optim, meta_now(False), rng_state())
+        save_checkpoint(out, model, optim, meta_now(False), torch.get_rng_state())
         if bar is not None:
             bar.stop()
         raise LexibenchError(f"training interrupted at step {step}; checkpoint saved to {out} (resume with --resume)")
@@ -362,7 +359,7 @@ def train(name: str, samples: SampleSet, config: Any, out_dir: str | Path, optio
     finished = (options.steps is not None and step >= options.steps) or (
         options.minutes is not None and elapsed >= 60.0 * options.minutes)
     meta = meta_now(finished)
-    save_checkpoint(out, model, optim, meta, rng_state())
+    save_checkpoint(out, model, optim, meta, torch.get_rng_state())
     if not finished:
         log(f"stopped at step {step}; continue with --resume")
     return meta
