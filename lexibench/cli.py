@@ -168,6 +168,9 @@ def _run_common(f):
                      help="CPUs per Ray worker."),
         click.option("--ray-num-gpus", type=click.FloatRange(min=0), default=0.0, show_default=True,
                      help="GPUs (or a fraction) per Ray worker, for policy inference."),
+        click.option("--episode-timeout", type=click.FloatRange(min=0), default=900.0, show_default=True,
+                     metavar="SECONDS", help="Wall-clock limit of one episode; past it the episode is recorded "
+                                             "as wall_timeout and the run goes on (0: no limit)."),
         click.option("--out", type=click.Path(file_okay=False), help="Run directory (default: results/RUN_ID)."),
         click.option("--run-id", help="Run id; an existing run with this id is resumed."),
         click.option("--resume", is_flag=True, help="Complete an existing run of the same command."),
@@ -196,7 +199,8 @@ def _recording(record_video: int, record_failures: bool):
 
 
 def _execute(suite_name, seeds, episodes, task_names, workers, executor_kind, address, ray_num_cpus, ray_num_gpus,
-             out, run_id, resume, sim_options, quiet, as_json, arms, recording=None, profile=None):
+             out, run_id, resume, sim_options, quiet, as_json, arms, recording=None, profile=None,
+             episode_timeout=None):
     from .evaluate import default_run_id, evaluate, results_root
     from .executors import make_executor
     from .protocol import RunConfig
@@ -219,9 +223,10 @@ def _execute(suite_name, seeds, episodes, task_names, workers, executor_kind, ad
     if (run_dir / "manifest.json").exists() and not (resume or explicit):
         raise LexibenchError(f"{run_dir} already holds this run; add --resume to complete it, "
                              "or --run-id/--out for a new one")
-    executor = make_executor(workers, executor_kind, address, ray_num_cpus, ray_num_gpus)
+    executor = make_executor(workers, executor_kind, address, ray_num_cpus, ray_num_gpus,
+                             time_limit_s=episode_timeout or None)
     summary = evaluate(config, run_dir, workers=workers, show_progress=not (quiet or as_json), executor=executor,
-                       recording=recording)
+                       recording=recording, episode_timeout_s=episode_timeout or None)
     if as_json:
         tables = build_tables([str(run_dir)])
         click.echo(json.dumps({"run_dir": str(run_dir), "planned": summary.planned, "completed": summary.completed,
@@ -252,16 +257,16 @@ def _execute(suite_name, seeds, episodes, task_names, workers, executor_kind, ad
               help="Option of the --lexicon planner (repeatable; values read as YAML), e.g. grasp_check=true.")
 @_profile_option
 @_video_options
-def run(suite_name, seeds, episodes, task_names, workers, executor_kind, address, ray_num_cpus, ray_num_gpus, out,
-        run_id, resume, sim_options, quiet, as_json, backbone, backbone_options, lexicon, planner, wrapper,
-        wrapper_options, planner_options, profile, record_video, record_failures):
+def run(suite_name, seeds, episodes, task_names, workers, executor_kind, address, ray_num_cpus, ray_num_gpus,
+        episode_timeout, out, run_id, resume, sim_options, quiet, as_json, backbone, backbone_options, lexicon, planner,
+        wrapper, wrapper_options, planner_options, profile, record_video, record_failures):
     """Evaluate one backbone on a suite; with --lexicon, the backbone AND LexiconVLA around it on one plan."""
     from .evaluate import run_arms
 
     arms = run_arms(backbone, backbone_options, lexicon, planner, wrapper, wrapper_options, planner_options)
     _execute(suite_name, seeds, episodes, task_names, workers, executor_kind, address, ray_num_cpus, ray_num_gpus,
              out, run_id, resume, sim_options, quiet, as_json, arms, _recording(record_video, record_failures),
-             profile=profile)
+             profile=profile, episode_timeout=episode_timeout)
 
 
 @cli.command()
@@ -275,7 +280,7 @@ def run(suite_name, seeds, episodes, task_names, workers, executor_kind, address
 @_profile_option
 @_video_options
 def ablate(suite_name, seeds, episodes, task_names, workers, executor_kind, address, ray_num_cpus, ray_num_gpus,
-           out, run_id, resume, sim_options, quiet, as_json, ablation_name, backbone, codebook_sizes, monitor_errors,
+           episode_timeout, out, run_id, resume, sim_options, quiet, as_json, ablation_name, backbone, codebook_sizes, monitor_errors,
            profile, record_video, record_failures):
     """Evaluate every arm of an ablation on one plan (identical episodes for every arm); writes its plots."""
     from .ablation import load_ablation
@@ -292,7 +297,8 @@ def ablate(suite_name, seeds, episodes, task_names, workers, executor_kind, addr
     full = next((a.name for a in arms if a.lexicon and not a.wrapper_options and not a.planner), None)
     run_dir, summary = _execute(suite_name, seeds, episodes, task_names, workers, executor_kind, address,
                                 ray_num_cpus, ray_num_gpus, out, run_id, resume, sim_options, quiet, as_json, arms,
-                                _recording(record_video, record_failures), profile=profile)
+                                _recording(record_video, record_failures), profile=profile,
+                                episode_timeout=episode_timeout)
     if summary.completed and (codebook_sizes or monitor_errors):
         from .report import build_tables
 

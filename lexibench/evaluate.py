@@ -189,13 +189,14 @@ def plugin_provenance(registry: Registry) -> list[dict[str, Any]]:
 def evaluate(config: RunConfig, run_dir: Path, workers: int = 1, show_progress: bool = True,
              executor: Executor | None = None, registry: Registry | None = None,
              on_record: Callable[[dict[str, Any]], None] | None = None,
-             recording: RecordingRequest | None = None) -> RunSummary:
+             recording: RecordingRequest | None = None, episode_timeout_s: float | None = None) -> RunSummary:
     """Run (or resume) ``config`` into ``run_dir``; returns when every planned episode is recorded.
 
     Records are appended as they finish; an interrupt closes the manifest as
     ``interrupted`` and re-raises, losing nothing that finished. ``recording`` asks for
     rollout videos (:mod:`lexibench.video`); they are written here, by the driver, into
-    ``run_dir/videos/`` before their record is appended.
+    ``run_dir/videos/`` before their record is appended. ``episode_timeout_s`` is the
+    executor's episode wall-clock limit, noted in the manifest.
     """
     registry = registry or get_registry()
     # Resolve names before any process starts, so a typo fails in a second with one line.
@@ -214,14 +215,14 @@ def evaluate(config: RunConfig, run_dir: Path, workers: int = 1, show_progress: 
     # an episode lost to a dead worker is an infrastructure failure, not a policy's: it runs again
     finished = [(r["arm"], r["key"]) for r in done if r.get("reason") not in RERUN_REASONS]
     items = mark_items(config, pending_items(config, finished), recording)
-    executor = executor or make_executor(workers)
+    executor = executor or make_executor(workers, time_limit_s=episode_timeout_s)
     log_path = Path(run_dir) / thirdparty.LOG_NAME
     before = thirdparty.count_lines(log_path)
     previous_env = os.environ.get(thirdparty.ENV_VAR)
     os.environ[thirdparty.ENV_VAR] = str(log_path.resolve())  # the workers (spawned now) inherit it
     try:
         return _evaluate(config, store, plan, planned, items, executor, run_dir, show_progress, on_record,
-                         log_path, before, registry, workers)
+                         log_path, before, registry, {"workers": workers, "episode_timeout_s": episode_timeout_s})
     finally:
         if previous_env is None:
             os.environ.pop(thirdparty.ENV_VAR, None)
@@ -230,14 +231,14 @@ def evaluate(config: RunConfig, run_dir: Path, workers: int = 1, show_progress: 
 
 
 def _evaluate(config, store, plan, planned, items, executor, run_dir, show_progress, on_record, log_path,
-              before, registry, workers) -> RunSummary:
+              before, registry, execution) -> RunSummary:
     ran = 0
     status = "interrupted"
     with executor:
         if items:
             executor.start(config, len(items))  # builds everything before anything is written
         done = store.open(config.to_dict(), config.digest(), planned, {
-            "environment": environment_info(registry), "plugins": plugin_provenance(registry), "workers": workers,
+            "environment": environment_info(registry), "plugins": plugin_provenance(registry), **execution,
         }, rerun_reasons=RERUN_REASONS)
         planned_per_task: dict[str, int] = {}
         for k in plan:

@@ -9,6 +9,13 @@ killer) costs nothing but time: a new worker takes its place, the rest of its sh
 another worker, and the episode it was running is tried again, alone, on a fresh worker, up
 to :data:`CRASH_RETRIES` times; only an episode that keeps killing its workers is recorded
 as ``worker_crashed``, and ``--resume`` runs those again.
+
+An episode's wall clock is bounded by ``--episode-timeout`` (:data:`DEFAULT_EPISODE_TIMEOUT_S`):
+the worker interrupts it (:func:`lexibench.runner.wall_clock_limit`) and records it as
+``wall_timeout``. A pool worker that does not answer even then (stuck in native code) is
+killed by the driver :func:`hang_grace_s` later; its episode is recorded as
+``wall_timeout`` too (not tried again: a hang is rarely transient) and the rest of its
+shard goes to a fresh worker.
 """
 
 from __future__ import annotations
@@ -40,14 +47,25 @@ def build_policy(registry: Registry, arm: ArmConfig) -> Policy:
     return policy
 
 
+#: Wall-clock seconds an episode may take before it is recorded as ``wall_timeout``
+#: (``--episode-timeout``; 0 turns the limit off). Far above any healthy episode here.
+DEFAULT_EPISODE_TIMEOUT_S = 900.0
+
+
+def hang_grace_s(time_limit_s: float) -> float:
+    """How long after an episode's limit the pool driver waits for a worker before killing it."""
+    return max(5.0, 0.5 * time_limit_s)
+
+
 class EpisodeWorker:
     """A simulator and one policy per arm, built once, running any number of episodes."""
 
-    def __init__(self, config: RunConfig, registry: Registry | None = None):
+    def __init__(self, config: RunConfig, registry: Registry | None = None, time_limit_s: float | None = None):
         from . import thirdparty
 
         registry = registry or get_registry()
         self.config = config
+        self.time_limit_s = time_limit_s or None
         self.policies: dict[str, Policy] = {}
         self._log = thirdparty.capture()  # the run's third-party log (set by the driver), if any
         try:
@@ -69,7 +87,8 @@ class EpisodeWorker:
         """Run one work item and return its record (with its video, for a recorded item)."""
         recorder = EpisodeRecorder(item.fps) if isinstance(item, RecordedItem) else None
         record = run_episode(self.sim, self.policies[item.arm], self.tasks[item.key.task], item.key,
-                             self.config.env_seed(item.key), item.arm, recorder=recorder)
+                             self.config.env_seed(item.key), item.arm, recorder=recorder,
+                             time_limit_s=self.time_limit_s)
         if recorder is not None:
             finish_recording(recorder, item, record)
         return record
@@ -105,7 +124,7 @@ class EpisodeWorker:
             else:
                 yield from run_episode_batch(self.sim, self.policies[first.arm], self.tasks[first.key.task],
                                              [it.key for it in group], [self.config.env_seed(it.key) for it in group],
-                                             first.arm)
+                                             first.arm, time_limit_s=self.time_limit_s)
             i = j
 
     def close(self) -> None:
@@ -125,9 +144,11 @@ class EpisodeWorker:
 CRASH_RETRIES = 2
 
 
-def crash_record(config: RunConfig, item: WorkItem, worker: int, error: str, attempts: int = 1) -> dict[str, Any]:
-    """The record of an episode whose worker died under it (reason ``worker_crashed``), with
-    the fields every record has (instruction and variation as the episode would have had)."""
+def crash_record(config: RunConfig, item: WorkItem, worker: int, error: str, attempts: int = 1,
+                 reason: str = "worker_crashed") -> dict[str, Any]:
+    """The record of an episode whose worker died under it (reason ``worker_crashed``, or
+    ``wall_timeout`` for one the driver killed as hung), with the fields every record has
+    (instruction and variation as the episode would have had)."""
     from .protocol import variation_index
 
     task = config.suite.task(item.key.task)
@@ -136,7 +157,7 @@ def crash_record(config: RunConfig, item: WorkItem, worker: int, error: str, att
     return {
         "arm": item.arm, "key": str(item.key), "task": item.key.task, "seed": item.key.seed,
         "episode": item.key.episode, "split": task.split, "env_seed": env_seed, "variation": variation,
-        "instruction": task.instruction_for(variation), "success": False, "reason": "worker_crashed",
+        "instruction": task.instruction_for(variation), "success": False, "reason": reason,
         "error": error, "attempts": int(attempts), "keyframes": 0, "sim_steps": 0, "steps": [],
         "wall_time_s": 0.0, "policy_time_s": 0.0, "sim_time_s": 0.0, "worker": worker,
     }
@@ -167,12 +188,13 @@ class Executor:
 class SerialExecutor(Executor):
     """Everything in the driver process (fastest for one worker; easiest to debug)."""
 
-    def __init__(self, registry: Registry | None = None):
+    def __init__(self, registry: Registry | None = None, time_limit_s: float | None = DEFAULT_EPISODE_TIMEOUT_S):
         self.registry = registry
+        self.time_limit_s = time_limit_s
         self.worker: EpisodeWorker | None = None
 
     def start(self, config: RunConfig, n_items: int) -> None:
-        self.worker = EpisodeWorker(config, self.registry)
+        self.worker = EpisodeWorker(config, self.registry, self.time_limit_s)
 
     def run(self, items: Sequence[WorkItem]) -> Iterator[dict[str, Any]]:
         for shard in make_shards(items, 1):
@@ -184,14 +206,14 @@ class SerialExecutor(Executor):
             self.worker = None
 
 
-def _worker_main(wid: int, config: RunConfig, conn) -> None:
+def _worker_main(wid: int, config: RunConfig, conn, time_limit_s: float | None = None) -> None:
     """Body of a worker process: build once, then ask the driver for shards until told to stop.
 
     Messages go over a pipe with synchronous writes, so a record sent before a crash has
     reached the driver (a multiprocessing.Queue's feeder thread could still hold it).
     """
     try:
-        worker = EpisodeWorker(config)
+        worker = EpisodeWorker(config, time_limit_s=time_limit_s)
     except Exception as exc:
         conn.send(("init_error", str(exc) if isinstance(exc, LexibenchError) else f"{type(exc).__name__}: {exc}"))
         return
@@ -232,10 +254,13 @@ class ProcessPoolExecutor(Executor):
     and can give them to another worker if it dies.
     """
 
-    def __init__(self, workers: int, start_method: str = "spawn", poll_s: float = 0.5):
+    def __init__(self, workers: int, start_method: str = "spawn", poll_s: float = 0.5,
+                 time_limit_s: float | None = DEFAULT_EPISODE_TIMEOUT_S):
         if workers < 1:
             raise LexibenchError(f"--workers must be at least 1, got {workers}")
         self.workers = workers
+        self.time_limit_s = time_limit_s or None
+        self.since: dict[int, float] = {}  # worker -> when it last started work or finished an episode
         self.ctx = mp.get_context(start_method)
         self.poll_s = poll_s
         self.procs: dict[int, Any] = {}
@@ -248,7 +273,8 @@ class ProcessPoolExecutor(Executor):
         parent, child = self.ctx.Pipe()
         threads = max(1, (os.cpu_count() or 1) // self.n)
         with _thread_env(threads):
-            p = self.ctx.Process(target=_worker_main, args=(self._next_wid, self.config, child), daemon=True)
+            p = self.ctx.Process(target=_worker_main, args=(self._next_wid, self.config, child, self.time_limit_s),
+                                 daemon=True)
             p.start()
         child.close()
         wid = self._next_wid
@@ -284,6 +310,7 @@ class ProcessPoolExecutor(Executor):
         def dispatch(wid: int) -> None:
             shard = pending.pop(0) if pending else None
             holding[wid] = list(shard or [])
+            self.since[wid] = time.monotonic()
             if shard is not None:
                 self.conns[wid].send(shard)
             else:
@@ -318,21 +345,52 @@ class ProcessPoolExecutor(Executor):
                         if (it.arm, str(it.key)) == ident:
                             del held[k]
                             break
+                    self.since[wid] = time.monotonic()
                     remaining -= 1
                     yield payload
+            for wid in self._hung(holding):  # no answer long past the episode limit: killed
+                record = self._reclaim(wid, holding, pending, hung=True)
+                if record is not None:
+                    remaining -= 1
+                    yield record
+                if remaining > 0:
+                    new = self._spawn()
+                    self._await_ready(new)
+                    self.idle.remove(new)
+                    dispatch(new)
             # a worker left idle for lack of work picks up shards requeued after a crash
             while pending and self.idle:
                 dispatch(self.idle.pop(0))
 
-    def _reclaim(self, wid: int, holding: dict[int, list[WorkItem]], pending: list) -> dict[str, Any] | None:
-        """A worker died: its in-flight episode becomes a crash record, the rest of its shard is requeued."""
+    def _hung(self, holding: dict[int, list[WorkItem]]) -> list[int]:
+        """Workers holding an episode that have not answered for the limit plus its grace."""
+        if not self.time_limit_s:
+            return []
+        limit = self.time_limit_s + hang_grace_s(self.time_limit_s)
+        now = time.monotonic()
+        return [w for w in list(self.procs) if w not in self.idle and holding.get(w)
+                and now - self.since.get(w, now) > limit]
+
+    def _reclaim(self, wid: int, holding: dict[int, list[WorkItem]], pending: list,
+                 hung: bool = False) -> dict[str, Any] | None:
+        """A worker died (or hung and is killed now): its in-flight episode becomes a crash
+        (or ``wall_timeout``) record, the rest of its shard is requeued."""
         p = self.procs.pop(wid)
+        if hung:
+            p.kill()
         self.conns.pop(wid).close()
         p.join(timeout=5)
+        self.since.pop(wid, None)
         held = holding.pop(wid, [])
         if not held:
             return None
         item, rest = held[0], held[1:]
+        if hung:
+            if rest:
+                pending.insert(0, rest)
+            waited = self.time_limit_s + hang_grace_s(self.time_limit_s)
+            return crash_record(self.config, item, wid, f"the worker did not answer for {waited:g} s "
+                                f"(episode limit {self.time_limit_s:g} s) and was killed", reason="wall_timeout")
         ident = (item.arm, str(item.key))
         self.crashes[ident] = self.crashes.get(ident, 0) + 1
         if self.crashes[ident] <= CRASH_RETRIES:  # tried again on a fresh worker, alone
@@ -410,14 +468,20 @@ def parse_workers(value: str | int | None) -> int:
 
 
 def make_executor(workers: int, kind: str = "local", address: str | None = None, num_cpus: float = 1.0,
-                  num_gpus: float = 0.0) -> Executor:
-    """``local``: serial for one worker, a process pool otherwise; ``ray``: Ray actors."""
+                  num_gpus: float = 0.0, time_limit_s: float | None = DEFAULT_EPISODE_TIMEOUT_S) -> Executor:
+    """``local``: serial for one worker, a process pool otherwise; ``ray``: Ray actors.
+
+    ``time_limit_s`` is each episode's wall-clock limit (``None`` or 0: none).
+    """
     if kind == "ray":
         from .ray_executor import RayExecutor
 
-        return RayExecutor(workers, address=address, num_cpus=num_cpus, num_gpus=num_gpus)
+        return RayExecutor(workers, address=address, num_cpus=num_cpus, num_gpus=num_gpus,
+                           time_limit_s=time_limit_s)
     if kind != "local":
         raise LexibenchError(f"unknown executor {kind!r} (local, ray)")
     if address:
         raise LexibenchError("--address is only used with --executor ray")
-    return SerialExecutor() if workers == 1 else ProcessPoolExecutor(workers)
+    if workers == 1:
+        return SerialExecutor(time_limit_s=time_limit_s)
+    return ProcessPoolExecutor(workers, time_limit_s=time_limit_s)

@@ -10,6 +10,9 @@ was running is retried on another actor (a record is only ever written once, by 
 driver, when a result arrives), and the rest of its shard is handed on. An episode that
 takes down ``max_retries + 1`` actors in a row is recorded as ``worker_crashed``, as the
 local pool does at once. Ray's usage statistics are off unless the user turns them on.
+The episode time limit (``--episode-timeout``) is armed in each actor as in a local
+worker; an actor stuck in native code is not killed by the driver (the local pool's
+backstop), Ray's own task cancellation would be the way to add it.
 """
 
 from __future__ import annotations
@@ -34,10 +37,10 @@ def _import_ray():
 class _Actor:
     """The body of a Ray actor: one EpisodeWorker for its whole life."""
 
-    def __init__(self, config: RunConfig, worker_id: int):
+    def __init__(self, config: RunConfig, worker_id: int, time_limit_s: float | None = None):
         self.worker_id = worker_id
         try:
-            self.worker = EpisodeWorker(config)
+            self.worker = EpisodeWorker(config, time_limit_s=time_limit_s)
             self.error = None
         except Exception as exc:  # reported by ready(), so the driver fails with one line
             self.worker = None
@@ -60,13 +63,14 @@ class RayExecutor(Executor):
     """Episodes on Ray actors; a local cluster on loopback unless ``address`` is given."""
 
     def __init__(self, workers: int, address: str | None = None, num_cpus: float = 1.0, num_gpus: float = 0.0,
-                 max_retries: int = 2):
+                 max_retries: int = 2, time_limit_s: float | None = None):
         if workers < 1:
             raise LexibenchError(f"--workers must be at least 1, got {workers}")
         if num_cpus <= 0 or num_gpus < 0:
             raise LexibenchError("--ray-num-cpus must be > 0 and --ray-num-gpus >= 0")
         self.workers, self.address, self.num_cpus, self.num_gpus = workers, address, num_cpus, num_gpus
         self.max_retries = max_retries
+        self.time_limit_s = time_limit_s or None
         self.ray = _import_ray()
         self.actors: dict[int, Any] = {}
         self.pids: dict[int, int] = {}
@@ -100,7 +104,7 @@ class RayExecutor(Executor):
                                  max_task_retries=0)(_Actor)
         wid = self._next
         self._next += 1
-        self.actors[wid] = remote.remote(self.config, wid)
+        self.actors[wid] = remote.remote(self.config, wid, self.time_limit_s)
         return wid
 
     def _await_ready(self, wids: list[int]) -> None:

@@ -6,8 +6,17 @@ wrong ends as a failure record with a reason, never as an exception out of here:
 - ``timeout``: the keyframe budget was used up without success;
 - ``execution_failed``: the motion planner could not reach a predicted pose (PerAct's
   protocol ends the episode there, as RLBench's invalid-action error does);
-- ``policy_error`` / ``simulator_error``: the policy or the simulator raised; the record
-  keeps the traceback.
+- ``policy_error`` / ``simulator_error``: the policy or the simulator raised (a policy's
+  ``act`` that returns something other than a :class:`KeyframeAction`, or one with a
+  non-finite pose, is a ``policy_error`` too); the record keeps the traceback;
+- ``wall_timeout``: the episode ran past its wall-clock limit (``--episode-timeout``); the
+  record names the stage (policy or simulator) it was stuck in.
+
+The wall-clock limit is a ``SIGALRM`` timer, so it interrupts Python code (a policy stuck
+in a loop or a wait) on the thread that runs the episode, which must be a process's main
+thread. Code that never returns to the interpreter (a deadlock in native code) is not
+interrupted here; the process-pool executor kills such a worker from the driver
+(:mod:`lexibench.executors`).
 
 :func:`run_episode_batch` runs several episodes of one task side by side on a simulator
 with batched scenes; each episode's record is the one :func:`run_episode` would write.
@@ -15,15 +24,57 @@ with batched scenes; each episode's record is the one :func:`run_episode` would 
 
 from __future__ import annotations
 
+import contextlib
+import signal
+import threading
 import time
 import traceback
-from typing import Any, Sequence
+from typing import Any, Iterator, Sequence
 
 from .interfaces import (EpisodeContext, ExecutionStatus, context_for, KeyframeAction, Observation, Policy, Simulator,
                          StepResult, TaskSpec)
 from .protocol import EpisodeKey, variation_index
 
-REASONS = ("success", "timeout", "execution_failed", "policy_error", "simulator_error", "worker_crashed")
+REASONS = ("success", "timeout", "execution_failed", "policy_error", "simulator_error", "wall_timeout",
+           "worker_crashed")
+
+
+class EpisodeTimeLimit(BaseException):
+    """Raised into an episode that ran past its wall-clock limit.
+
+    A ``BaseException``, so a policy's own ``except Exception`` cannot swallow it.
+    """
+
+
+@contextlib.contextmanager
+def wall_clock_limit(seconds: float | None) -> Iterator[bool]:
+    """Raise :class:`EpisodeTimeLimit` in the block after ``seconds`` of wall clock.
+
+    Yields whether the limit is armed: it is not without a limit, off a main thread (Ray
+    actors, threads), or where the platform has no interval timer.
+    """
+    armed = bool(seconds) and threading.current_thread() is threading.main_thread() and hasattr(signal, "setitimer")
+    if not armed:
+        yield False
+        return
+
+    def _expired(signum, frame):
+        raise EpisodeTimeLimit(f"ran past the episode time limit of {seconds:g} s")
+
+    previous = signal.signal(signal.SIGALRM, _expired)
+    signal.setitimer(signal.ITIMER_REAL, float(seconds))
+    try:
+        yield True
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0.0)
+        signal.signal(signal.SIGALRM, previous)
+
+
+def checked_action(action: Any) -> KeyframeAction:
+    """``action`` if it is a :class:`KeyframeAction`; a ``TypeError`` (the policy's) otherwise."""
+    if not isinstance(action, KeyframeAction):
+        raise TypeError(f"the policy's act() returned {type(action).__name__}, not a KeyframeAction")
+    return action
 
 
 def _jsonable(value: Any) -> Any:
@@ -88,9 +139,13 @@ class _Episode:
         self.obs = result.observation
 
     def fail(self, stage: str, exc: BaseException) -> None:
-        """The policy or the simulator raised: a failure with its traceback."""
+        """The policy or the simulator raised (or ran out of time): a failure with its traceback."""
         self.record["success"] = False
-        self.record["reason"] = f"{stage}_error"
+        if isinstance(exc, EpisodeTimeLimit):
+            self.record["reason"] = "wall_timeout"
+            self.record["stage"] = stage
+        else:
+            self.record["reason"] = f"{stage}_error"
         self.record["error"] = f"{type(exc).__name__}: {exc}"
         self.record["traceback"] = "".join(traceback.format_exception(type(exc), exc, exc.__traceback__))
         self.done = True
@@ -105,37 +160,39 @@ class _Episode:
 
 
 def run_episode(sim: Simulator, policy: Policy, task: TaskSpec, key: EpisodeKey, env_seed: int,
-                arm: str, recorder: Any = None) -> dict[str, Any]:
+                arm: str, recorder: Any = None, time_limit_s: float | None = None) -> dict[str, Any]:
     """Run one episode and return its record (see :mod:`lexibench.store` for the fields).
 
     ``recorder`` (a :class:`lexibench.video.EpisodeRecorder`, only for recorded episodes)
     is told about the reset and every keyframe; its rendering time counts as sim time.
+    ``time_limit_s`` bounds the episode's wall clock (:func:`wall_clock_limit`).
     """
     ep = _Episode(task, key, env_seed, arm)
     stage = "simulator"
     try:
-        t0 = time.perf_counter()
-        obs = sim.reset(task, env_seed, ep.instruction)
-        stage = "policy"
-        policy.reset(ep.begin(obs, policy, sim))
-        if recorder is not None:
-            recorder.start(sim, ep.instruction)
-        ep.t_sim += time.perf_counter() - t0
-        while not ep.done:
-            stage = "policy"
+        with wall_clock_limit(time_limit_s):
             t0 = time.perf_counter()
-            action = policy.act(ep.obs)
-            t1 = time.perf_counter()
-            stage = "simulator"
+            obs = sim.reset(task, env_seed, ep.instruction)
+            stage = "policy"
+            policy.reset(ep.begin(obs, policy, sim))
             if recorder is not None:
-                recorder.keyframe(ep.record["keyframes"] + 1, action.info)
-            result = sim.step(action)
-            if recorder is not None:
-                recorder.after_step(ExecutionStatus(result.status).value)
-            ep.t_policy += t1 - t0
-            ep.t_sim += time.perf_counter() - t1
-            ep.step(action, result)
-    except Exception as exc:  # one bad episode must never stop the run
+                recorder.start(sim, ep.instruction)
+            ep.t_sim += time.perf_counter() - t0
+            while not ep.done:
+                stage = "policy"
+                t0 = time.perf_counter()
+                action = checked_action(policy.act(ep.obs))
+                t1 = time.perf_counter()
+                stage = "simulator"
+                if recorder is not None:
+                    recorder.keyframe(ep.record["keyframes"] + 1, action.info)
+                result = sim.step(action)
+                if recorder is not None:
+                    recorder.after_step(ExecutionStatus(result.status).value)
+                ep.t_policy += t1 - t0
+                ep.t_sim += time.perf_counter() - t1
+                ep.step(action, result)
+    except (Exception, EpisodeTimeLimit) as exc:  # one bad episode must never stop the run
         ep.fail(stage, exc)
     finally:
         if recorder is not None:
@@ -144,39 +201,42 @@ def run_episode(sim: Simulator, policy: Policy, task: TaskSpec, key: EpisodeKey,
 
 
 def run_episode_batch(sim: Simulator, policy: Policy, task: TaskSpec, keys: Sequence[EpisodeKey],
-                      env_seeds: Sequence[int], arm: str) -> list[dict[str, Any]]:
+                      env_seeds: Sequence[int], arm: str, time_limit_s: float | None = None) -> list[dict[str, Any]]:
     """Run ``len(keys)`` episodes of ``task`` side by side on batched scenes.
 
     The policy predicts for every running episode in one call. Finished episodes hold
     (``None`` actions) until the last one ends. An exception in a batched call fails every
-    episode still running in the batch, with the traceback.
+    episode still running in the batch, with the traceback; ``time_limit_s`` bounds the
+    batch's wall clock (its episodes run side by side, so each one's).
     """
     eps = [_Episode(task, k, s, arm) for k, s in zip(keys, env_seeds)]
     stage = "simulator"
     try:
-        t0 = time.perf_counter()
-        obs = sim.reset_batch(task, list(env_seeds), [e.instruction for e in eps])
-        stage = "policy"
-        policy.reset_batch([e.begin(o, policy, sim) for e, o in zip(eps, obs)])
-        dt = (time.perf_counter() - t0) / len(eps)
-        for e in eps:
-            e.t_sim += dt
-        while not all(e.done for e in eps):
-            running = [e for e in eps if not e.done]
-            stage = "policy"
+        with wall_clock_limit(time_limit_s):
             t0 = time.perf_counter()
-            actions = policy.act_batch([None if e.done else e.obs for e in eps])
-            t1 = time.perf_counter()
-            stage = "simulator"
-            results = sim.step_batch([None if e.done else a for e, a in zip(eps, actions)])
-            t2 = time.perf_counter()
-            for e, a, r in zip(eps, actions, results):
-                if e.done:
-                    continue
-                e.t_policy += (t1 - t0) / len(running)
-                e.t_sim += (t2 - t1) / len(running)
-                e.step(a, r)
-    except Exception as exc:
+            obs = sim.reset_batch(task, list(env_seeds), [e.instruction for e in eps])
+            stage = "policy"
+            policy.reset_batch([e.begin(o, policy, sim) for e, o in zip(eps, obs)])
+            dt = (time.perf_counter() - t0) / len(eps)
+            for e in eps:
+                e.t_sim += dt
+            while not all(e.done for e in eps):
+                running = [e for e in eps if not e.done]
+                stage = "policy"
+                t0 = time.perf_counter()
+                actions = [None if e.done else checked_action(a)
+                           for e, a in zip(eps, policy.act_batch([None if e.done else e.obs for e in eps]))]
+                t1 = time.perf_counter()
+                stage = "simulator"
+                results = sim.step_batch([None if e.done else a for e, a in zip(eps, actions)])
+                t2 = time.perf_counter()
+                for e, a, r in zip(eps, actions, results):
+                    if e.done:
+                        continue
+                    e.t_policy += (t1 - t0) / len(running)
+                    e.t_sim += (t2 - t1) / len(running)
+                    e.step(a, r)
+    except (Exception, EpisodeTimeLimit) as exc:
         for e in eps:
             if not e.done:
                 e.fail(stage, exc)

@@ -42,15 +42,19 @@ def now() -> str:
     return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
 
 
-def _git_hash() -> str | None:
+def git_commit(length: int | None = None, ignore: tuple[str, ...] = ()) -> str | None:
+    """The checkout's commit (its first ``length`` hex digits), ``-dirty`` when tracked files
+    changed (those under the ``ignore`` paths of the repository do not count); ``None``
+    outside a git checkout."""
+    here = Path(__file__).resolve().parent
     try:
-        out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=Path(__file__).resolve().parent,
-                             capture_output=True, text=True, timeout=5)
+        out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True, text=True, timeout=5)
         if out.returncode != 0:
             return None
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
-                               cwd=Path(__file__).resolve().parent, capture_output=True, text=True, timeout=5)
-        return out.stdout.strip() + ("-dirty" if dirty.stdout.strip() else "")
+        paths = ["--", ".", *(f":!{p}" for p in ignore)] if ignore else []
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", *paths],
+                               cwd=here.parent, capture_output=True, text=True, timeout=5)
+        return out.stdout.strip()[:length] + ("-dirty" if dirty.stdout.strip() else "")
     except (OSError, subprocess.SubprocessError):
         return None
 
@@ -79,7 +83,7 @@ def environment_info(registry: Any = None) -> dict[str, Any]:
     for versions in registry.pm.hook.report_versions():
         if isinstance(versions, dict):
             info.update({str(k): (None if v is None else str(v)) for k, v in versions.items()})
-    info.update({"git": _git_hash(), "host": socket.gethostname(), "platform": platform.platform()})
+    info.update({"git": git_commit(), "host": socket.gethostname(), "platform": platform.platform()})
     return info
 
 

@@ -16,7 +16,6 @@ from __future__ import annotations
 import os
 import platform
 import re
-import subprocess
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
@@ -217,16 +216,9 @@ def summary(card: Mapping[str, Any]) -> str:
 # -- updates ---------------------------------------------------------------------------
 def commit_id() -> str | None:
     """The checkout's commit, ``-dirty`` when tracked files outside ``zoo/`` changed."""
-    here = Path(__file__).resolve().parent
-    try:
-        out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True, text=True, timeout=5)
-        if out.returncode != 0:
-            return None
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--", ".", ":!zoo"],
-                               cwd=here.parent, capture_output=True, text=True, timeout=5)
-        return out.stdout.strip()[:12] + ("-dirty" if dirty.stdout.strip() else "")
-    except (OSError, subprocess.SubprocessError):
-        return None
+    from .store import git_commit
+
+    return git_commit(12, ignore=("zoo",))
 
 
 def machine(device: str = "cpu") -> str:
