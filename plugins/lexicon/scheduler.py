@@ -62,7 +62,7 @@ class SchedulerConfig:
     max_replans: int = 4
     max_retries: int = 4  # more than this many retries of one step: switch prior and advance
     max_extensions: int = 2
-    max_segments: int = 10
+    max_segments: int = 10  # planned steps per PLAN reply (the initial plan and each extension)
     monitoring: bool = True  # False: a single pass over the plan, no MONITOR (the w/o-planner arm)
 
     @classmethod
@@ -379,9 +379,9 @@ class Scheduler:
 
     def _extend(self, observation: Observation, entry: LogEntry) -> Decision:
         s, c = self.state, self.config
-        room = c.max_segments - len(s.plan)
+        room = c.max_segments  # each PLAN reply, an extension too, holds at most max_segments steps
         s.completed[s.active] = True  # EXTEND preserves progress: the final step is done
-        if s.extensions >= c.max_extensions or room <= 0 or s.calls >= c.max_calls:
+        if s.extensions >= c.max_extensions or s.calls >= c.max_calls:
             s.monitoring = False
             entry.reason += " [extension blocked by its limits: monitoring off]"
             return Decision.EXTEND

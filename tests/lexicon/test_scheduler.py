@@ -250,17 +250,17 @@ def test_extend_on_a_middle_step_is_next():
     assert entry.decision == "NEXT" and sched.active_index == 1
 
 
-def test_extensions_limited_to_two_and_ten_segments_then_monitoring_off():
-    ext = steps(*["place"] * 6)
+def test_extensions_limited_to_two_of_at_most_ten_segments_each_then_monitoring_off():
+    ext = steps(*["place"] * 12)
     sched, planner, obs = started(plan=("lift",), decisions=["EXTEND"] * 3, extra_plans=[ext, ext, ext])
     for _ in range(5):
         entry = sched.after_keyframe(obs())
-    assert entry.decision == "EXTEND" and len(sched.plan) == 7
+    assert entry.decision == "EXTEND" and len(sched.plan) == 11  # 10 of the 12 steps: one reply's cap
     sched.state.active = len(sched.plan) - 1  # jump to the final step
     sched.state.elapsed = 0
     for _ in range(5):
         entry = sched.after_keyframe(obs())
-    assert entry.decision == "EXTEND" and len(sched.plan) == 10  # 3 of the 6 steps fit under the 10-segment cap
+    assert entry.decision == "EXTEND" and len(sched.plan) == 21
     assert sched.state.extensions == 2
     sched.state.active = len(sched.plan) - 1
     sched.state.elapsed = 0
@@ -271,6 +271,30 @@ def test_extensions_limited_to_two_and_ten_segments_then_monitoring_off():
     for _ in range(10):
         assert sched.after_keyframe(obs(move=False)) is None
     assert len(planner.monitor_calls) == n
+
+
+def test_the_initial_plan_is_cut_at_ten_segments():
+    sched, planner, obs = started(plan=tuple(["approach", "grasp"] * 7))
+    assert len(sched.plan) == 10
+
+
+def test_the_longest_library_plan_is_planned_in_full_within_the_call_budget():
+    """stack_blocks with 4 blocks is the library's longest reference plan: 23 steps (place_cups
+    reaches 17). Planned as 10 + two extensions of at most 10, walked one step per keyframe
+    (heartbeat 1) within the 25 planner calls; each extension waits for a final-step trigger
+    (prolonged execution: 5 keyframes on the final step when the arm keeps moving)."""
+    plan = [Subtask(instruction=f"step {i}", action="approach", object="cube") for i in range(23)]
+    planner = ScriptedPlanner([plan, plan[10:], plan[20:]], ["NEXT"] * 40)
+    sched = Scheduler(planner, SchedulerConfig(heartbeat_keyframes=1))
+    obs = Obs()
+    sched.start("stack the blocks", obs(move=False))
+    keyframes = 0
+    while sched.active_index < 22 and keyframes < 40:
+        sched.after_keyframe(obs())
+        keyframes += 1
+    assert [s.instruction for s in sched.plan] == [s.instruction for s in plan]
+    assert sched.completed() == list(range(22)) and sched.calls <= 25
+    assert keyframes == 22 + 2 * 4  # each of the 2 extensions costs 4 keyframes on its final step
 
 
 def test_empty_extension_disables_monitoring():
