@@ -22,7 +22,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import yaml
 
@@ -114,3 +114,52 @@ def load_ablation(path: str, default_backbone: str | None = None) -> Ablation:
     except yaml.YAMLError as exc:
         raise SuiteError(f"{p}: invalid YAML: {str(exc).splitlines()[0]}") from None
     return parse_ablation(data, str(p), default_backbone)
+
+
+@dataclass
+class AblationVariant:
+    """An arm family a plugin adds to ``lexibench ablate`` (hook ``register_ablation_variants``)."""
+
+    option: Any  # a click.Option
+    arms: Callable[[list[ArmConfig], Any], list[ArmConfig]]
+    plot: Callable[..., Path | None] | None = None
+    plugin: str = ""
+
+    @property
+    def name(self) -> str:
+        """The option's parameter name (the key of its value in the command's arguments)."""
+        return self.option.name
+
+
+def ablation_variants(registry: Any = None) -> list[AblationVariant]:
+    """Every registered variant, in plugin order; a second option of one name is an error."""
+    from .errors import LexibenchError
+    from .plugins import get_registry
+
+    registry = registry or get_registry()
+    found: list[AblationVariant] = []
+    for impl in registry.pm.hook.register_ablation_variants.get_hookimpls():
+        if impl.plugin_name in registry.failed:
+            continue
+
+        def register(option: Any, arms: Callable, plot: Callable | None = None, _p: str = impl.plugin_name) -> None:
+            if any(v.name == option.name for v in found):
+                raise LexibenchError(f"plugin {_p!r} registers the ablate option {option.opts[0]} a second time")
+            found.append(AblationVariant(option, arms, plot, _p))
+
+        impl.function(register=register)
+    return found
+
+
+def add_variant_arms(arms: list[ArmConfig], variants: list[AblationVariant], values: dict[str, Any]) -> list[ArmConfig]:
+    """``arms`` plus the arms of every variant whose option was given."""
+    out = list(arms)
+    for v in variants:
+        if values.get(v.name) not in (None, False, ()):
+            out += v.arms(list(arms), values[v.name])
+    return out
+
+
+def asked_variants(variants: list[AblationVariant], values: dict[str, Any]) -> list[AblationVariant]:
+    """The variants whose option was given."""
+    return [v for v in variants if values.get(v.name) not in (None, False, ())]

@@ -54,18 +54,6 @@ def _options(ctx, param, values: tuple[str, ...]) -> dict[str, Any]:
     return out
 
 
-def _rates(ctx, param, value: str | None):
-    if value is None:
-        return None
-    try:
-        rates = tuple(float(r) for r in value.split(",") if r.strip())
-    except ValueError:
-        raise click.BadParameter(f"expected comma-separated numbers, got {value!r}") from None
-    if not rates or any(not 0.0 <= r <= 1.0 for r in rates) or len(set(rates)) != len(rates):
-        raise click.BadParameter(f"expected distinct rates in [0, 1], got {value!r}")
-    return rates
-
-
 def _profile_option(f):
     return click.option("--profile", default=None, metavar="NAME",
                         help="Artifact scale (smoke, quick, paper): build the demos, dataset, codebooks, adapters "
@@ -121,6 +109,22 @@ def ensure_group(cli: click.Group, name: str, help_text: str) -> click.Group:
     return group
 
 
+def _attach_ablation_options(cmd: click.Command) -> None:
+    """Add the options of the plugins' ablation variants to ``ablate`` (once)."""
+    if getattr(cmd, "_variants_attached", False):
+        return
+    cmd._variants_attached = True
+    from .ablation import ablation_variants
+
+    taken = {n for p in cmd.params for n in (p.opts or [])}
+    for variant in ablation_variants():
+        clash = taken.intersection(variant.option.opts)
+        if clash:
+            raise LexibenchError(f"plugin {variant.plugin!r}: ablate already has the option {sorted(clash)[0]}")
+        cmd.params.append(variant.option)
+        taken.update(variant.option.opts)
+
+
 class LexibenchGroup(click.Group):
     """Adds the commands plugins register, loading plugins only when an unknown command is asked for."""
 
@@ -139,6 +143,8 @@ class LexibenchGroup(click.Group):
         if cmd is None:
             self._load_plugin_commands()
             cmd = super().get_command(ctx, cmd_name)
+        if cmd is not None and cmd_name == "ablate":
+            _attach_ablation_options(cmd)
         return cmd
 
     def list_commands(self, ctx):
@@ -274,36 +280,32 @@ def run(suite_name, seeds, episodes, task_names, workers, executor_kind, address
 @click.option("--ablation", "ablation_name", default="table2", show_default=True,
               help="Ablation file or name in lexibench/suites/ablations/ (table2: the paper's module ablation).")
 @click.option("--backbone", default=None, help="Backbone for arms that do not name one.")
-@click.option("--codebook-sizes", is_flag=True, help="Also the codebook-size arms (x0.25, x0.5, x2; x1 is the full arm).")
-@click.option("--monitor-errors", callback=_rates, metavar="RATES",
-              help="Also the privileged monitor at these error rates, e.g. 0,0.1,0.2,0.3.")
 @_profile_option
 @_video_options
 def ablate(suite_name, seeds, episodes, task_names, workers, executor_kind, address, ray_num_cpus, ray_num_gpus,
-           episode_timeout, out, run_id, resume, sim_options, quiet, as_json, ablation_name, backbone, codebook_sizes, monitor_errors,
-           profile, record_video, record_failures):
-    """Evaluate every arm of an ablation on one plan (identical episodes for every arm); writes its plots."""
-    from .ablation import load_ablation
-    from .evaluate import ablation_extra_arms, write_ablation_plots
+           episode_timeout, out, run_id, resume, sim_options, quiet, as_json, ablation_name, backbone,
+           profile, record_video, record_failures, **variant_values):
+    """Evaluate every arm of an ablation on one plan (identical episodes for every arm); writes its plots.
+
+    Plugins add arm families behind options of their own (hook register_ablation_variants;
+    the lexicon plugin: --codebook-sizes, --monitor-errors)."""
+    from .ablation import ablation_variants, add_variant_arms, asked_variants, load_ablation
 
     ablation = load_ablation(ablation_name, backbone)
-    arms = list(ablation.arms)
-    if codebook_sizes or monitor_errors:
-        lexicon_arms = [a for a in arms if a.lexicon]
-        if not lexicon_arms:
-            raise LexibenchError(f"ablation {ablation.name!r} has no lexicon arm to vary")
-        arms += ablation_extra_arms(lexicon_arms[0].backbone, codebook_sizes, monitor_errors,
-                                    lexicon_arms[0].wrapper or "lexiconvla")
-    full = next((a.name for a in arms if a.lexicon and not a.wrapper_options and not a.planner), None)
+    variants = asked_variants(ablation_variants(), variant_values)
+    arms = add_variant_arms(list(ablation.arms), variants, variant_values)
     run_dir, summary = _execute(suite_name, seeds, episodes, task_names, workers, executor_kind, address,
                                 ray_num_cpus, ray_num_gpus, out, run_id, resume, sim_options, quiet, as_json, arms,
                                 _recording(record_video, record_failures), profile=profile,
                                 episode_timeout=episode_timeout)
-    if summary.completed and (codebook_sizes or monitor_errors):
+    plotted = [v for v in variants if v.plot is not None]
+    if summary.completed and plotted:
         from .report import build_tables
 
-        for path in write_ablation_plots(build_tables([str(run_dir)]), Path(run_dir), full):
-            if not (quiet or as_json):
+        tables = build_tables([str(run_dir)])
+        for v in plotted:
+            path = v.plot(tables, Path(run_dir), list(ablation.arms))
+            if path is not None and not (quiet or as_json):
                 click.echo(f"plot written to {path}")
 
 

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
-from . import atomic, thirdparty
+from . import thirdparty
 from .errors import LexibenchError
 from .executors import Executor, make_executor
 from .plugins import Registry, get_registry
@@ -87,85 +87,6 @@ def run_arms(backbone: str, backbone_options: dict[str, Any], lexicon: bool = Fa
             arm.wrapper_options.update(wrapper_options or {})
             arm.planner_options.update(planner_options or {})
     return arms
-
-
-#: ``--codebook-sizes`` arms: the VQAA size variants besides x1 (x1 is the full arm).
-CODEBOOK_SIZE_ARMS = (("x0.25", "size-x0.25"), ("x0.5", "size-x0.5"), ("x2", "size-x2"))
-
-
-def ablation_extra_arms(backbone: str, codebook_sizes: bool, monitor_errors: tuple[float, ...] | None,
-                        wrapper: str = "lexiconvla") -> list[ArmConfig]:
-    """Arms ``lexibench ablate`` adds: the codebook-size variants (``--codebook-sizes``) and the
-    privileged monitor at each error rate (``--monitor-errors``). The size variant is named in
-    ``wrapper_options["codebook_variant"]`` for the plugin that prepares arms."""
-    arms: list[ArmConfig] = []
-    if codebook_sizes:
-        for label, variant in CODEBOOK_SIZE_ARMS:
-            arms.append(ArmConfig(name=f"codebook {label}", backbone=backbone, lexicon=True, wrapper=wrapper,
-                                  wrapper_options={"codebook_variant": variant}))
-    for e in monitor_errors or ():
-        if not 0.0 <= float(e) <= 1.0:
-            raise LexibenchError(f"--monitor-errors: every rate must be in [0, 1], got {e}")
-        arms.append(ArmConfig(name=f"monitor error {float(e):g}", backbone=backbone, lexicon=True, wrapper=wrapper,
-                              planner="privileged", planner_options={"error_rate": float(e)}))
-    return arms
-
-
-def write_ablation_plots(tables: Any, run_dir: Path, full_arm: str | None = None) -> list[Path]:
-    """The codebook-size and monitor-quality plots (PNG in ``run_dir``) of an ablation run's
-    tables: success (Unseen / Seen / Overall) against codebook size and monitor error rate.
-    A plot is written only when its arms are in the run; returns the files written."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    groups = tables.groups
-    have = set(groups["method"])
-
-    def series(points: list[tuple[float, str]], path: Path, xlabel: str, title: str, log_x: bool) -> Path | None:
-        points = [(x, m) for x, m in points if m in have]
-        if len(points) < 2:
-            return None
-        fig, ax = plt.subplots(figsize=(5, 3.5))
-        for group in ("unseen", "seen", "overall"):
-            xs, ys = [], []
-            for x, m in sorted(points):
-                row = groups[(groups.method == m) & (groups.group == group)]
-                if not row.empty:
-                    xs.append(x)
-                    ys.append(float(row["mean"].iloc[0]))
-            if xs:
-                ax.plot(xs, ys, marker="o", label=group.capitalize())
-        if log_x:
-            ax.set_xscale("log", base=2)
-        ax.set_xticks([x for x, _ in points], [f"x{x:g}" if log_x else f"{x:g}" for x, _ in points])
-        ax.set_xlabel(xlabel)
-        ax.set_ylabel("success rate (%)")
-        ax.set_ylim(-2, 102)
-        ax.set_title(title)
-        ax.legend()
-        fig.tight_layout()
-        with atomic.atomic_path(path, suffix=".png") as tmp:
-            fig.savefig(tmp, dpi=120)
-        plt.close(fig)
-        return path
-
-    size_points = [(float(lbl[1:]), f"codebook {lbl}") for lbl, _ in CODEBOOK_SIZE_ARMS]
-    if full_arm:
-        size_points.append((1.0, full_arm))
-    monitor_points = []
-    for m in have:
-        if m.startswith("monitor error "):
-            try:
-                monitor_points.append((float(m.rsplit(" ", 1)[1]), m))
-            except ValueError:
-                continue
-    out = [series(size_points, run_dir / "codebook_sizes.png", "codebook size (x paper's K_g=36, K_d=192)",
-                  "Codebook size", True),
-           series(monitor_points, run_dir / "monitor_quality.png", "privileged monitor error rate",
-                  "Monitor quality", False)]
-    return [p for p in out if p is not None]
 
 
 @dataclass

@@ -67,6 +67,23 @@ def prepare_arms(arms, suite, profile, progress):
 
 
 @hookspec
+def register_ablation_variants(register):
+    """Arm families ``lexibench ablate`` can add to an ablation, each behind an option of its own.
+
+    ``register(option, arms, plot=None)``:
+
+    - ``option``: a :class:`click.Option` added to ``lexibench ablate`` (e.g. ``--codebook-sizes``);
+    - ``arms(ablation_arms, value)``: the :class:`lexibench.protocol.ArmConfig` list to add,
+      given the ablation's own arms and the option's value (called only when the option is
+      given; raise :class:`lexibench.errors.LexibenchError` when the value, or an ablation
+      without the arm the family varies, does not fit);
+    - ``plot(tables, run_dir, ablation_arms)``: after the run, the family's plot from the
+      run's :class:`lexibench.report.Tables`; returns the path written, or None
+      (``lexibench.report.success_curve`` draws one).
+    """
+
+
+@hookspec
 def report_versions():
     """Versions of what the plugin depends on, for the run manifest's ``environment``
     (e.g. ``{"mani-skill": "3.0.1", "sapien": "3.0.3"}``); the core names no plugin's

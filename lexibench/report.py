@@ -16,12 +16,13 @@ import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any, Iterable, Sequence
 
 import numpy as np
 import pandas as pd
 from scipy.stats import binomtest
 
+from . import atomic
 from .errors import LexibenchError
 from .store import check_evaluation_manifest, iter_runs
 
@@ -443,3 +444,43 @@ def write_output(text: str, path: str | None) -> None:
         tmp.replace(p)
     except OSError as exc:
         raise LexibenchError(f"cannot write {p}: {exc.strerror or exc}") from None
+
+
+def success_curve(tables: Tables, points: Sequence[tuple[float, str]], path: Path, xlabel: str, title: str,
+                  log_x: bool = False) -> Path | None:
+    """A PNG of success (Unseen / Seen / Overall means) against a parameter: ``points`` are
+    ``(x, method)`` pairs; methods the tables lack are left out. Written only when at least
+    two points remain; returns ``path`` then, else None."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    groups = tables.groups
+    have = set(groups["method"])
+    points = sorted((x, m) for x, m in points if m in have)
+    if len(points) < 2:
+        return None
+    fig, ax = plt.subplots(figsize=(5, 3.5))
+    for group in ("unseen", "seen", "overall"):
+        xs, ys = [], []
+        for x, m in points:
+            row = groups[(groups.method == m) & (groups.group == group)]
+            if not row.empty:
+                xs.append(x)
+                ys.append(float(row["mean"].iloc[0]))
+        if xs:
+            ax.plot(xs, ys, marker="o", label=group.capitalize())
+    if log_x:
+        ax.set_xscale("log", base=2)
+    ax.set_xticks([x for x, _ in points], [f"x{x:g}" if log_x else f"{x:g}" for x, _ in points])
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("success rate (%)")
+    ax.set_ylim(-2, 102)
+    ax.set_title(title)
+    ax.legend()
+    fig.tight_layout()
+    with atomic.atomic_path(path, suffix=".png") as tmp:
+        fig.savefig(tmp, dpi=120)
+    plt.close(fig)
+    return path

@@ -20,8 +20,8 @@ def test_entry_point_plugin_is_listed_with_version_hooks_and_registrations(td_en
     td = infos["testdouble"]
     assert td["version"] == "0.0.2" and td["distribution"] == "lexibench-testdouble"
     assert td["distribution_version"] == "0.0.1"
-    assert td["hooks"] == ["register_backbones", "register_simulators", "report_versions"]
-    assert td["registered"] == {"simulator": ["testdouble"], "backbone": ["oracle", "unreachable"]}
+    assert td["hooks"] == ["register_ablation_variants", "register_backbones", "register_simulators", "report_versions"]
+    assert td["registered"] == {"simulator": ["testdouble"], "backbone": ["faulty", "oracle", "unreachable"]}
 
 
 def test_empty_plugin_list_loads_nothing(td_env, monkeypatch):
@@ -68,8 +68,8 @@ def test_every_hook_is_documented_and_exercised():
     import lexibench.hookspecs as hs
 
     hooks = [n for n in dir(hs) if n.startswith("register_")]
-    assert hooks == ["register_backbones", "register_commands", "register_keyframe_models", "register_planners",
-                     "register_simulators", "register_wrappers"]
+    assert hooks == ["register_ablation_variants", "register_backbones", "register_commands",
+                     "register_keyframe_models", "register_planners", "register_simulators", "register_wrappers"]
     for n in hooks:
         assert getattr(hs, n).__doc__, n
 

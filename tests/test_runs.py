@@ -305,3 +305,21 @@ def test_a_file_that_is_not_utf8_is_one_line(td_env, tmp_path, command):
     bad.write_bytes("name: caf\xe9\n".encode("latin-1"))
     r = lexibench(*command, str(bad), env=td_env)
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "not UTF-8" in r.stderr, r.stderr
+
+
+def test_a_plugin_adds_an_arm_family_to_ablate(td_env, tmp_path):
+    write_suite(tmp_path / "suites", episodes=2, seeds=(0,))
+    ablation = tmp_path / "one.yaml"
+    ablation.write_text("name: one\narms:\n  - {name: oracle, backbone: oracle}\n")
+    r = lexibench("ablate", "--help", env=td_env)
+    assert r.returncode == 0 and "--noise-levels" in r.stdout
+    out = tmp_path / "abl"
+    r = lexibench("ablate", "--suite", "tiny", "--ablation", str(ablation), "--noise-levels", "0.001,0.2",
+                  "--out", str(out), "--quiet", env=td_env)
+    assert r.returncode == 0, r.stderr
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert [a["name"] for a in manifest["config"]["arms"]] == ["oracle", "oracle noise 0.001", "oracle noise 0.2"]
+    ablation.write_text("name: other\narms:\n  - {name: unreachable, backbone: unreachable}\n")
+    r = lexibench("ablate", "--suite", "tiny", "--ablation", str(ablation), "--noise-levels", "0.1",
+                  "--out", str(tmp_path / "x"), "--quiet", env=td_env)
+    assert r.returncode != 0 and "this ablation has none" in r.stderr and "Traceback" not in r.stderr

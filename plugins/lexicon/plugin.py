@@ -35,6 +35,14 @@ def register_commands(cli):
 
 
 @hookimpl
+def register_ablation_variants(register):
+    """``lexibench ablate --codebook-sizes`` and ``--monitor-errors RATES`` (ablation_variants.py)."""
+    from .ablation_variants import register as register_lexicon_variants
+
+    register_lexicon_variants(register)
+
+
+@hookimpl
 def register_wrappers(register):
     """Register the LexiconVLA wrapper (``lexiconvla``, the CLI's default; ``lexicon`` is the same)."""
     register("lexiconvla", _lexiconvla, "LexiconVLA: planner + scene-aware adapter codes + backbone (Algorithm 1)")

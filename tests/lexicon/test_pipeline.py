@@ -54,6 +54,13 @@ def register_planners(register):
 
 
 @hookimpl
+def register_ablation_variants(register):  # the real lexicon plugin's arm families
+    from lexibench_plugins.lexicon.ablation_variants import register as register_lexicon_variants
+
+    register_lexicon_variants(register)
+
+
+@hookimpl
 def prepare_arms(arms, suite, profile, progress):
     if profile is None:
         return None
@@ -229,16 +236,24 @@ def test_ablation_arms_table2():
 
 
 def test_extra_ablation_arms_and_rate_range():
-    from lexibench.evaluate import ablation_extra_arms, lexicon_run_arms
+    from lexibench.ablation import ablation_variants, add_variant_arms
+    from lexibench.evaluate import lexicon_run_arms
+    from lexibench.protocol import ArmConfig
+    from lexibench_plugins.lexicon.ablation_variants import monitor_error_arms
     from lexibench_plugins.lexicon.pipeline import arm_needs
 
-    arms = ablation_extra_arms("rvt", True, (0.0, 0.1))
+    variants = ablation_variants()
+    assert {v.name: v.plugin for v in variants} == {"codebook_sizes": "lexicon", "monitor_errors": "lexicon"}
+    full = ArmConfig(name="LexiconVLA (rvt)", backbone="rvt", lexicon=True, wrapper="lexiconvla")
+    arms = add_variant_arms([full], variants, {"codebook_sizes": True, "monitor_errors": (0.0, 0.1)})[1:]
     assert [a.name for a in arms] == ["codebook x0.25", "codebook x0.5", "codebook x2", "monitor error 0",
                                       "monitor error 0.1"]
     assert [arm_needs(a).variant for a in arms[:3]] == ["size-x0.25", "size-x0.5", "size-x2"]
     assert arms[4].planner == "privileged" and arms[4].planner_options == {"error_rate": 0.1}
     with pytest.raises(LexibenchError, match=r"\[0, 1\]"):
-        ablation_extra_arms("rvt", False, (1.5,))
+        monitor_error_arms([full], (1.5,))
+    with pytest.raises(LexibenchError, match="--codebook-sizes varies the ablation's LexiconVLA arm"):
+        add_variant_arms([ArmConfig(name="rvt", backbone="rvt")], variants, {"codebook_sizes": True})
     base, lex = lexicon_run_arms("rvt", None, "lexiconvla", {"threads": 1})
     assert (base.lexicon, lex.lexicon, base.name, lex.name) == (False, True, "rvt", "LexiconVLA (rvt)")
     assert base.backbone_options is not lex.backbone_options  # prepare_arms fills each arm's own checkpoint
