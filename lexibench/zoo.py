@@ -74,6 +74,7 @@ CARD_SCHEMA: dict[str, Any] = {
                                         "tasks": {"type": "array", "items": {"type": "string"}},
                                         "demos_per_task": {"type": ["integer", "null"]},
                                         "regenerate": {"type": "string"},
+                                        "digest": {"type": "string"},
                                         "collection_wall_s": {"type": ["number", "null"]}}},
                 "schedule": {"type": "object", "required": ["steps_planned", "steps_done"],
                              "properties": {"steps_planned": {"type": ["integer", "null"], "minimum": 1},
@@ -86,7 +87,8 @@ CARD_SCHEMA: dict[str, Any] = {
                                    "wall_s": {"type": "number", "minimum": 0},
                                    "machine": {"type": "string"}, "device": {"type": "string"},
                                    "threads": {"type": "integer"}, "commit": {"type": ["string", "null"]},
-                                   "date": {"type": "string"}, "command": {"type": ["string", "null"]}}}},
+                                   "date": {"type": "string"}, "command": {"type": ["string", "null"]},
+                                   "demos_digest": {"type": ["string", "null"]}}}},
             },
         },
         "evaluation": {"anyOf": [_EVALUATION, {"type": "null"}]},
@@ -273,6 +275,8 @@ def record_training_stint(name: str, *, kind: str, backbone: str | None, suite: 
             "wall_s": float(stint["wall_s"]), "machine": machine(str(stint.get("device", "cpu"))),
             "device": str(stint.get("device", "cpu")), "threads": int(stint.get("threads", 1)),
             "commit": stint.get("commit") or commit_id(), "date": _today(), "command": stint.get("command")}
+    if stint.get("demos_digest"):
+        line["demos_digest"] = str(stint["demos_digest"])
     if line["end_step"] > line["start_step"]:
         t["stints"].append(line)
     if finished and card["status"] == "training":

@@ -152,6 +152,7 @@ def _train(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, r
         raise LexibenchError(f"no demo files for suite {suite.name!r} in {demos_dir} (expected <task>.h5)")
     if missing:
         click.echo(f"warning: no demos for {len(missing)} task(s) of {suite.name}: {', '.join(missing)}", err=True)
+    demos_digest = _check_demos(zoo_entry, files) if zoo_entry is not None else None
     cache = artifacts_root() / "cache" / "backbone-samples"
     samples = build_samples(files, cfg.cameras, cfg.num_points, per_task, cache, log)
     lang = encode(samples.instructions, cache / "text-embeddings.npz")
@@ -192,14 +193,30 @@ def _train(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, r
     finally:
         if zoo_entry is not None and (out / "checkpoint.json").exists():
             _record_stint(zoo_entry, out, start_step, time.time() - t0, threads, device, suite, samples, per_task,
-                          commit)
+                          commit, demos_digest)
     t = meta["train"]
     click.echo(f"trained {backbone}: {t['step']} steps in {t['elapsed_s']:.0f} s, {t['samples']} samples, "
                f"{t['parameters']} parameters -> {out}")
 
 
+def _check_demos(entry: str, files: list[Path]) -> str:
+    """The content digest of this stint's demos; a warning line when the entry was trained on
+    other demos (its card's ``training.data.digest``)."""
+    from lexibench import zoo
+    from lexibench_plugins.maniskill.demos import demo_set_digest
+
+    digest = demo_set_digest(files)
+    card_file = zoo.entry_dir(entry) / zoo.CARD
+    if card_file.is_file():
+        known = (zoo.load_card(zoo.entry_dir(entry)).get("training", {}).get("data", {}) or {}).get("digest")
+        if known and known != digest:
+            click.echo(f"warning: these demos (digest {digest}) are not the ones zoo/{entry} was trained on "
+                       f"({known}); the stint goes on, and its card line names the new digest", err=True)
+    return digest
+
+
 def _record_stint(entry: str, out: Path, start_step: int, wall_s: float, threads: int, device: str, suite,
-                  samples, per_task, commit: str | None = None) -> None:
+                  samples, per_task, commit: str | None = None, demos_digest: str | None = None) -> None:
     """Write this training stint (and the entry's data and schedule) into the zoo card."""
     import sys
 
@@ -218,6 +235,7 @@ def _record_stint(entry: str, out: Path, start_step: int, wall_s: float, threads
         data={"suite": suite.name, "tasks": list(samples.tasks),
               "demos_per_task": int(counts[0]) if len(counts) == 1 and counts[0] is not None else None, **by_task,
               "per_task": per_task, "samples": int(t["samples"]),
+              **({"digest": demos_digest} if demos_digest else {}),
               "regenerate": f"lexibench demos collect --suite {suite.name} --per-task "
                             f"{per_task or (counts[-1] if counts[-1] is not None else 20)} --workers 2 --out DEMOS"},
         schedule={"steps_planned": t.get("steps_budget"), "steps_done": int(t["step"]),
@@ -225,7 +243,7 @@ def _record_stint(entry: str, out: Path, start_step: int, wall_s: float, threads
                   "warmup_steps": t["warmup_steps"], "decay": "cosine to 10% over steps_planned",
                   "seed": t["seed"], "augment": t["augment"]},
         stint={"start_step": int(start_step), "end_step": int(t["step"]), "wall_s": round(wall_s, 1),
-               "device": device, "threads": int(threads), "commit": commit,
+               "device": device, "threads": int(threads), "commit": commit, "demos_digest": demos_digest,
                "command": " ".join(argv) if argv else None},
         finished=bool(t.get("finished")), config=meta.get("config"))
 

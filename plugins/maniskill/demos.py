@@ -232,6 +232,47 @@ def load_demos(path: str | Path) -> list[Demo]:
     return demos
 
 
+def demo_set_digest(paths: str | Path | Sequence[str | Path]) -> str:
+    """A digest of a demo set's content: every array (name, dtype, shape, values) and every
+    attribute of every ``.h5`` file, in name order, and nothing about the files themselves
+    (HDF5 object timestamps, compression, mtimes). Two collections agree bit for bit on
+    what training reads exactly when their digests are equal. ``paths``: a directory, a
+    file, or a list of files."""
+    import h5py
+
+    if isinstance(paths, (str, Path)):
+        root = Path(paths)
+        files = sorted(root.glob("*.h5")) if root.is_dir() else [root]
+    else:
+        files = sorted(Path(p) for p in paths)
+    h = hashlib.sha256()
+
+    def attrs(obj: Any) -> None:
+        for key in sorted(obj.attrs):
+            h.update(f"@{key}={obj.attrs[key]!r};".encode())
+
+    for path in files:
+        h.update(f"file:{path.name};".encode())
+        with h5py.File(path, "r") as f:
+            names: list[str] = []
+            f.visit(names.append)
+            for name in sorted(names):
+                obj = f[name]
+                h.update(f"{name};".encode())
+                attrs(obj)
+                if isinstance(obj, h5py.Dataset):
+                    value = obj[()]
+                    if obj.dtype.kind == "O" or h5py.check_string_dtype(obj.dtype) is not None:
+                        items = value.tolist() if hasattr(value, "tolist") else [value]
+                        items = items if isinstance(items, list) else [items]
+                        h.update(json.dumps([x.decode() if isinstance(x, bytes) else str(x) for x in items]).encode())
+                    else:
+                        arr = np.ascontiguousarray(value)
+                        h.update(f"{arr.dtype.str}{arr.shape};".encode())
+                        h.update(arr.tobytes())
+    return h.hexdigest()[:16]
+
+
 # -- collection ----------------------------------------------------------------------
 @dataclass
 class TaskCollection:
@@ -409,6 +450,20 @@ def collect_cmd(suite_name: str, per_task: int, workers: int, out_dir: str | Non
     if short:
         click.echo(f"fewer demos than requested for: {', '.join(short)}", err=True)
         sys.exit(1)
+
+
+@demos.command("digest")
+@click.argument("directory", type=click.Path(exists=True))
+def digest_cmd(directory: str) -> None:
+    """Print the content digest of a demo set (compare it with a zoo card's training.data.digest)."""
+    files = sorted(Path(directory).glob("*.h5")) if Path(directory).is_dir() else [Path(directory)]
+    if not files:
+        raise click.ClickException(f"no demo files (<task>.h5) in {directory}")
+    try:
+        digest = demo_set_digest(files)
+    except OSError as exc:
+        raise click.ClickException(f"cannot read the demos in {directory}: {str(exc).splitlines()[0]}") from None
+    click.echo(f"{digest}  ({len(files)} files)")
 
 
 def measure(task_names: Sequence[str], seeds: int, simulator_options: dict[str, Any] | None = None,

@@ -147,10 +147,41 @@ def test_a_training_stint_is_recorded_with_a_portable_command(tmp_path, monkeypa
                                       str(tmp_path / "demos"), "--steps", "3", "--zoo", "rvt-seen",
                                       "--init-from", str(tmp_path / "base")])
     samples = types.SimpleNamespace(tasks=["a", "b"])
-    _record_stint("rvt-seen", out, 0, 12.0, 1, "cpu", resolve_suite("seen"), samples, None, "abc123")
+    _record_stint("rvt-seen", out, 0, 12.0, 1, "cpu", resolve_suite("seen"), samples, None, "abc123",
+                  "0123456789abcdef")
     card = zoo.load_card("rvt-seen")
     stint = card["training"]["stints"][0]
+    assert card["training"]["data"]["digest"] == stint["demos_digest"] == "0123456789abcdef"
     assert stint["commit"] == "abc123" and stint["end_step"] == 3 and card["status"] == "final"
     assert str(tmp_path) not in stint["command"] and "--demos DEMOS" in stint["command"]
     assert "--init-from PATH" in stint["command"]
     assert card["training"]["data"]["demos_per_task"] == 20 and card["training"]["schedule"]["steps_planned"] == 3
+
+
+def test_a_stint_on_other_demos_than_the_entry_was_trained_on_is_announced(tmp_path, capsys):
+    import numpy as np
+    import yaml
+
+    from lexibench_plugins.backbones.commands import _check_demos
+    from lexibench_plugins.maniskill.demos import Demo, write_demos
+
+    def demo(value: float) -> Demo:
+        return Demo(task="a", sim_task="A-v1", env_seed=1, instruction="do a", variation=0, success=True,
+                    state={"q": np.full((4, 2), value, np.float32)}, keyframe_ends=np.array([3]), phases=["reach"],
+                    objects=["cube"], statuses=["reached"], actions={"position": np.zeros((1, 3))})
+
+    files = [write_demos(tmp_path / "one" / "a.h5", [demo(0.0)])]
+    d = zoo.entry_dir("rvt-seen")
+    d.mkdir(parents=True)
+    first = _check_demos("rvt-seen", files)  # no card yet: nothing to compare with
+    card = {"format": zoo.CARD_FORMAT, "name": "rvt-seen", "kind": "policy", "backbone": "rvt", "suite": "seen",
+            "description": "x", "status": "training",
+            "training": {"command": "c", "data": {"suite": "seen", "tasks": ["a"], "demos_per_task": 1,
+                                                  "regenerate": "r", "digest": first},
+                         "schedule": {"steps_planned": 3, "steps_done": 0}, "stints": []},
+            "evaluation": None, "history": []}
+    (d / zoo.CARD).write_text(yaml.safe_dump(card))
+    assert _check_demos("rvt-seen", files) == first and "warning" not in capsys.readouterr().err
+    other = [write_demos(tmp_path / "two" / "a.h5", [demo(1.0)])]
+    assert _check_demos("rvt-seen", other) != first
+    assert f"not the ones zoo/rvt-seen was trained on ({first})" in capsys.readouterr().err

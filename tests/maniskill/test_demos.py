@@ -8,7 +8,7 @@ import json
 import numpy as np
 import yaml
 
-from lexibench_plugins.maniskill.demos import Demo, demo_env_seed, load_demos, write_demos
+from lexibench_plugins.maniskill.demos import Demo, demo_env_seed, demo_set_digest, load_demos, write_demos
 
 
 def _demo(seed: int, k: int = 3, t: int = 30) -> Demo:
@@ -49,6 +49,22 @@ def test_demo_files_round_trip(tmp_path):
     assert side["env_info"]["env_id"] == "LexiPickCube-v1"
     assert [e["traj"] for e in side["episodes"]] == ["traj_0", "traj_1"]
     assert side["episodes"][0]["env_seed"] == 1 and side["episodes"][0]["elapsed_steps"] == 30
+
+
+def test_the_digest_follows_content_not_files(tmp_path):
+    import os
+
+    first = write_demos(tmp_path / "a" / "pick_cube.h5", [_demo(1), _demo(2)])
+    again = write_demos(tmp_path / "b" / "pick_cube.h5", [_demo(1), _demo(2)], env_info={"note": "sidecar only"})
+    os.utime(again, (0, 0))
+    assert demo_set_digest(tmp_path / "a") == demo_set_digest(tmp_path / "b") == demo_set_digest([first])
+    changed = _demo(2)
+    changed.state["joint_positions"][5, 3] += 1e-3
+    other = write_demos(tmp_path / "c" / "pick_cube.h5", [_demo(1), changed])
+    assert demo_set_digest(other) != demo_set_digest(first)
+    renamed = _demo(2)
+    renamed.instruction = "lift the cube"
+    assert demo_set_digest(write_demos(tmp_path / "d" / "pick_cube.h5", [_demo(1), renamed])) != demo_set_digest(first)
 
 
 def test_phase_boundaries_tile_the_demo():
