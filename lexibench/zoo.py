@@ -224,7 +224,9 @@ def commit_id() -> str | None:
 
 
 def machine(device: str = "cpu") -> str:
-    """A description of this machine (no host name): cores, memory, accelerator."""
+    """A description of this machine (no host name): cores, memory, the vector instructions
+    torch's CPU kernels use (AVX2, AVX512: stints on the same core count differ by up to 4x
+    between them), accelerator."""
     cores = os.cpu_count() or 0
     try:
         mem = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") / 2**30
@@ -232,6 +234,12 @@ def machine(device: str = "cpu") -> str:
     except (ValueError, OSError, AttributeError):
         mem_s = ""
     desc = f"{cores} CPU cores{mem_s}, {platform.machine()}"
+    try:
+        import torch
+
+        desc += f" {torch.backends.cpu.get_cpu_capability()}"
+    except Exception:  # noqa: BLE001 - a description only
+        pass
     if device == "cuda":
         try:
             import torch
