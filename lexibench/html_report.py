@@ -37,6 +37,7 @@ from pathlib import Path
 from typing import Any, Iterable, Sequence
 
 from .errors import LexibenchError
+from .interfaces import MONITOR_INFO, SUBTASK_INFO
 from .report import GROUP_TITLES, Tables, build_tables, fmt_ms, paired_comparison
 from .store import iter_runs
 
@@ -280,15 +281,16 @@ def _provenance_section(manifests: dict[str, dict[str, Any]]) -> str:
 # ----------------------------------------------------------------------------- episodes
 
 def _decision_log(steps: Sequence[dict[str, Any]]) -> str:
-    """Per keyframe: status, subtask, atomic action and the monitor's decision (where logged)."""
+    """Per keyframe: status, subtask, atomic action and the monitor's decision (where the policy
+    declared them, :data:`lexibench.interfaces.SUBTASK_INFO` / ``MONITOR_INFO``)."""
     if not any(s.get("info") for s in steps):
         return ""
     rows = []
     for i, s in enumerate(steps, start=1):
         info = s.get("info") or {}
-        sub = info.get("subtask") if isinstance(info.get("subtask"), dict) else {}
-        mon = info.get("monitor") if isinstance(info.get("monitor"), dict) else {}
-        other = {k: v for k, v in info.items() if k not in ("subtask", "monitor")}
+        sub = info.get(SUBTASK_INFO) if isinstance(info.get(SUBTASK_INFO), dict) else {}
+        mon = info.get(MONITOR_INFO) if isinstance(info.get(MONITOR_INFO), dict) else {}
+        other = {k: v for k, v in info.items() if k not in (SUBTASK_INFO, MONITOR_INFO)}
         rows.append("<tr>" + "".join(f"<td>{_e(v)}</td>" for v in (
             i, s.get("status", "-"),
             "-" if not sub else f"{sub.get('index', '-')}: {sub.get('instruction', '-')}",

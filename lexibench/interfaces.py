@@ -298,6 +298,22 @@ class Subtask:
     object: str = ""
 
 
+#: The step info a wrapper that schedules subtasks (LexiconVLA) declares in each
+#: ``KeyframeAction.info``, which the core shows in the HTML report's decision log and the
+#: rollout videos' captions: ``info[SUBTASK_INFO]`` is the active subtask
+#: (:func:`subtask_info`) and ``info[MONITOR_INFO]`` the monitor's latest decision
+#: (``{"decision", "reason", "trigger", "step"}``, e.g. ``"NEXT"``, ``"gripper closed on
+#: nothing"``, ``"heartbeat"``, 7). Any other info key appears as "other info".
+SUBTASK_INFO = "subtask"
+MONITOR_INFO = "monitor"
+
+
+def subtask_info(index: int, subtask: "Subtask") -> dict[str, Any]:
+    """``info[SUBTASK_INFO]`` of the plan's step ``index``."""
+    return {"index": int(index), "instruction": subtask.instruction, "action": subtask.action,
+            "object": subtask.object}
+
+
 class Decision(str, enum.Enum):
     """The monitor's scheduling skills (paper, Appendix "LexiconVLA Scheduling")."""
 

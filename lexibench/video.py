@@ -40,6 +40,7 @@ import numpy as np
 
 from . import atomic
 from .errors import LexibenchError
+from .interfaces import MONITOR_INFO, SUBTASK_INFO
 from .protocol import EpisodeKey, RunConfig, WorkItem
 
 #: The keep policies of a recorded item.
@@ -133,12 +134,11 @@ def caption_lines(instruction: str, keyframe: int, info: Mapping[str, Any] | Non
 
     ``keyframe`` is the index of the keyframe being executed (0 before the first one);
     ``info`` is that keyframe's ``KeyframeAction.info``; ``monitor`` is the monitor's
-    latest decision so far in the episode (``info["monitor"]`` of this or an earlier
-    keyframe). The LexiconVLA wrapper writes ``info["subtask"] = {"index", "instruction",
-    "action"}`` and ``info["monitor"] = {"decision", "reason", "trigger", "step"}``; what is
-    missing shows as "-".
+    latest decision so far in the episode (``info[MONITOR_INFO]`` of this or an earlier
+    keyframe): the step info a subtask-scheduling wrapper declares
+    (:data:`lexibench.interfaces.SUBTASK_INFO`); what is missing shows as "-".
     """
-    sub = (info or {}).get("subtask") if isinstance((info or {}).get("subtask"), Mapping) else None
+    sub = (info or {}).get(SUBTASK_INFO) if isinstance((info or {}).get(SUBTASK_INFO), Mapping) else None
     if sub:
         idx = sub.get("index")
         head = f"subtask {idx}" if idx is not None else "subtask"
@@ -168,8 +168,8 @@ def step_captions(instruction: str, steps: Sequence[Mapping[str, Any]]) -> list[
     monitor = None
     for i, step in enumerate(steps, start=1):
         info = step.get("info") or {}
-        if isinstance(info.get("monitor"), Mapping):
-            monitor = info["monitor"]
+        if isinstance(info.get(MONITOR_INFO), Mapping):
+            monitor = info[MONITOR_INFO]
         out.append(caption_lines(instruction, i, info, monitor, step.get("status")))
     return out
 

@@ -45,8 +45,8 @@ from typing import Any, Callable, Mapping
 import numpy as np
 
 from lexibench.errors import LexibenchError
-from lexibench.interfaces import (EpisodeContext, KeyframeAction, Observation, Planner, Policy, Subtask, Wrapper,
-                                  context_for)
+from lexibench.interfaces import (MONITOR_INFO, SUBTASK_INFO, EpisodeContext, KeyframeAction, Observation, Planner,
+                                  Policy, Subtask, Wrapper, context_for, subtask_info)
 
 from .scheduler import Scheduler, SchedulerConfig
 
@@ -109,10 +109,6 @@ def _conditioning_route(backbone: Policy) -> str:
     if model is not None and getattr(model, "injector", None) is not None:
         return "extras"
     return "instruction"
-
-
-def _subtask_dict(index: int, st: Subtask) -> dict[str, Any]:
-    return {"index": int(index), "instruction": st.instruction, "action": st.action, "object": st.object}
 
 
 class LexiconVLAPolicy(Policy):
@@ -213,8 +209,8 @@ class LexiconVLAPolicy(Policy):
         if not isinstance(action, KeyframeAction):
             raise LexibenchError(f"the backbone returned {type(action).__name__}, not a KeyframeAction")
         info = dict(action.info or {})
-        info["subtask"] = _subtask_dict(sched.active_index, active)
-        info["monitor"] = dict(self._last_monitor)
+        info[SUBTASK_INFO] = subtask_info(sched.active_index, active)
+        info[MONITOR_INFO] = dict(self._last_monitor)
         info["scheduler"] = {"calls": sched.calls, "monitoring": sched.monitoring,
                              "completed": sched.completed(), "elapsed_keyframes": sched.state.elapsed}
         if self._codes is not None:
@@ -223,7 +219,7 @@ class LexiconVLAPolicy(Policy):
             info["codes"] = None
         if sched.state.plan_version != self._plan_version:
             self._plan_version = sched.state.plan_version
-            info["plan"] = [_subtask_dict(i, st) for i, st in enumerate(sched.plan)]
+            info["plan"] = [subtask_info(i, st) for i, st in enumerate(sched.plan)]
         action.info = info
         return action
 
