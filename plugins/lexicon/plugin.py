@@ -28,6 +28,7 @@ def register_commands(cli):
     __import__("lexibench_plugins.lexicon.dataset.commands", fromlist=["attach"]).attach(cli)  # AtomAction dataset
     __import__("lexibench_plugins.lexicon.dataset.commands_segment", fromlist=["attach"]).attach(cli)  # dataset segment-eval
     __import__("lexibench_plugins.lexicon.commands_adapter", fromlist=["attach"]).attach(cli)  # train adapter
+    __import__("lexibench_plugins.lexicon.code_measures", fromlist=["attach"]).attach(cli)  # analyze codes
     from .probe import probe_cmd, probe_table_cmd  # the diagnostic probe: `probe`, `probe-table`
 
     cli.add_command(probe_cmd)
