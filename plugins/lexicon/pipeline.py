@@ -483,7 +483,8 @@ def prepare_arms(arms: Sequence[Any], suite: Any, profile: str | None, progress:
                  root: Path | None = None) -> dict[str, Any] | None:
     """Fill in the checkpoints every arm needs (building them first), in place.
 
-    Arms whose backbone is not trainable here (an expert, a test double) are left alone, and
+    Arms whose backbone is not trainable here (an expert, a test double) are left alone (a
+    code arm of one without an ``adapter`` is a one-line error: nothing could give it codes), and
     so is an arm that already names its ``checkpoint`` (and, for a lexicon arm, its
     ``adapter``). Without ``profile`` a run with a lexicon arm is prepared at
     :data:`~.profiles.DEFAULT_PROFILE` scale, its base arms included (``run --lexicon`` on a
@@ -506,6 +507,11 @@ def prepare_arms(arms: Sequence[Any], suite: Any, profile: str | None, progress:
         wo = arm.wrapper_options
         wo.pop(CODEBOOK_VARIANT_OPTION, None)
         if arm.backbone not in trainable:
+            if needs.policy == "codes" and not wo.get("adapter"):
+                raise LexibenchError(
+                    f"{arm.name}: backbone {arm.backbone!r} is not a trainable keyframe model, so the pipeline "
+                    "cannot train it to take codes; register it with register_keyframe_models (CONTRIBUTING), "
+                    "or give --wrapper-option adapter=DIR to run it on retrieved codes it does not take")
             continue
         pipe = pipes.setdefault(arm.backbone, Pipeline(suite, arm.backbone, prof, progress, root))
         if needs.policy == "codes" and not wo.get("adapter"):

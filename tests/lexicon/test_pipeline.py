@@ -282,17 +282,26 @@ def test_prepare_arms_fills_checkpoints_per_arm(tmp_path, monkeypatch):
     assert by["w/o global codebook"].wrapper_options["no_global"] is True
     assert all("codebook_variant" not in a.wrapper_options for a in arms)
 
-    # an arm that names its checkpoint and adapter is left as it is; an untrainable backbone is skipped
+    # an arm that names its checkpoint and adapter is left as it is; an untrainable backbone is
+    # skipped where it needs no codes or has an adapter, and a clear error where it needs codes
     from lexibench.protocol import ArmConfig
 
     mine = ArmConfig("mine", "rvt", {"checkpoint": "X"}, lexicon=True, wrapper="lexiconvla",
                      wrapper_options={"adapter": "Y"})
     oracle = ArmConfig("oracle", "oracle", lexicon=True, wrapper="lexiconvla",
-                       wrapper_options={"codebook_variant": "no-v3a"})
+                       wrapper_options={"codebook_variant": "no-v3a", "adapter": "Y"})
+    subtask_only = ArmConfig("w/o codebooks", "oracle", lexicon=True, wrapper="lexiconvla",
+                             wrapper_options={"no_codebooks": True})
     built.clear()
-    assert pipeline.prepare_arms([mine, oracle], resolve_suite("smoke"), None, lambda s: None, root=tmp_path) is None
+    assert pipeline.prepare_arms([mine, oracle, subtask_only], resolve_suite("smoke"), None, lambda s: None,
+                                 root=tmp_path) is None
     assert built == [] and mine.backbone_options == {"checkpoint": "X"} and oracle.backbone_options == {}
-    assert oracle.wrapper_options == {}
+    assert oracle.wrapper_options == {"adapter": "Y"}
+    random_arm = ArmConfig("LexiconVLA (random)", "random", lexicon=True, wrapper="lexiconvla")
+    with pytest.raises(LexibenchError, match="backbone 'random' is not a trainable keyframe model.*"
+                                             "register_keyframe_models.*adapter=DIR"):
+        pipeline.prepare_arms([random_arm], resolve_suite("smoke"), "smoke", lambda s: None, root=tmp_path)
+    assert built == []
     with pytest.raises(LexibenchError, match="unknown profile"):
         pipeline.prepare_arms([mine], resolve_suite("smoke"), "nope", lambda s: None, root=tmp_path)
 

@@ -594,5 +594,5 @@ def test_cli_lexicon_without_an_adapter_is_one_line(td_env, tmp_path):
     env = {**td_env, "LEXIBENCH_PLUGINS": "testdouble,lexicon,planners"}
     r = lexibench("run", "--suite", "tiny", "--backbone", "oracle", "--lexicon", "--out", str(tmp_path / "run"),
                   env=env, cwd=str(tmp_path))
-    assert r.returncode != 0 and "no scene-aware adapter" in r.stderr
+    assert r.returncode != 0 and "backbone 'oracle' is not a trainable keyframe model" in r.stderr
     assert "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1
