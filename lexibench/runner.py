@@ -31,6 +31,7 @@ import time
 import traceback
 from typing import Any, Iterator, Sequence
 
+from . import thirdparty
 from .interfaces import (EpisodeContext, ExecutionStatus, context_for, KeyframeAction, Observation, Policy, Simulator,
                          StepResult, TaskSpec)
 from .protocol import EpisodeKey, variation_index
@@ -186,7 +187,11 @@ def run_episode(sim: Simulator, policy: Policy, task: TaskSpec, key: EpisodeKey,
                 stage = "simulator"
                 if recorder is not None:
                     recorder.keyframe(ep.record["keyframes"] + 1, action.info)
+                thirdparty.take()  # what the policy's call logged is not the step's
                 result = sim.step(action)
+                logged = thirdparty.take()
+                if logged is not None:
+                    result.info = {**(result.info or {}), "third_party_log": logged}
                 if recorder is not None:
                     recorder.after_step(ExecutionStatus(result.status).value)
                 ep.t_policy += t1 - t0
@@ -228,8 +233,14 @@ def run_episode_batch(sim: Simulator, policy: Policy, task: TaskSpec, keys: Sequ
                            for e, a in zip(eps, policy.act_batch([None if e.done else e.obs for e in eps]))]
                 t1 = time.perf_counter()
                 stage = "simulator"
+                thirdparty.take()
                 results = sim.step_batch([None if e.done else a for e, a in zip(eps, actions)])
                 t2 = time.perf_counter()
+                logged = thirdparty.take()  # one batched call: its lines are every running scene's
+                if logged is not None:
+                    for r in results:
+                        if r is not None:
+                            r.info = {**(r.info or {}), "third_party_log": {**logged, "batch": len(running)}}
                 for e, a, r in zip(eps, actions, results):
                     if e.done:
                         continue

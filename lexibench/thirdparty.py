@@ -8,6 +8,10 @@ loggers but lexibench's own, at WARNING and above, and Python warnings, to
 ``<run dir>/third_party.log`` (appended, one line each, with the process id) and takes
 the handlers that would print them to the terminal away. The driver counts the lines
 and says so in one line at the end (``lexibench run``), and the manifest keeps the count.
+Each episode record also says which keyframe the lines came from: a step's ``sim`` info
+holds ``third_party_log: {"lines": N, "messages": [...]}`` (up to three distinct messages,
+without the logger's timestamp) for the lines its execution produced, so a planner fallback
+that the warnings stand for is found at its keyframe.
 """
 
 from __future__ import annotations
@@ -22,6 +26,24 @@ ENV_VAR = "LEXIBENCH_THIRD_PARTY_LOG"
 LOG_NAME = "third_party.log"
 
 
+#: Lines emitted in this process since the last :func:`take` (messages kept for the first few).
+_pending_count = 0
+_pending_messages: list[str] = []
+_KEPT_MESSAGES = 3
+
+
+def take() -> dict | None:
+    """The third-party lines emitted since the last call, as a step's ``sim`` info entry
+    (``{"lines": N, "messages": [...]}``), or None when there were none; resets the count."""
+    global _pending_count
+    if not _pending_count:
+        return None
+    out = {"lines": _pending_count, "messages": list(_pending_messages)}
+    _pending_count = 0
+    _pending_messages.clear()
+    return out
+
+
 class _AppendHandler(logging.Handler):
     """Appends one formatted line per record (the folder is made on the first record)."""
 
@@ -31,7 +53,12 @@ class _AppendHandler(logging.Handler):
         self.setFormatter(logging.Formatter("%(asctime)s pid=%(process)d %(name)s %(levelname)s: %(message)s"))
 
     def emit(self, record: logging.LogRecord) -> None:
+        global _pending_count
         try:
+            _pending_count += 1
+            message = f"{record.name}: {' '.join(record.getMessage().split())}"[:200]
+            if len(_pending_messages) < _KEPT_MESSAGES and message not in _pending_messages:
+                _pending_messages.append(message)
             line = " ".join(self.format(record).splitlines())
             self.path.parent.mkdir(parents=True, exist_ok=True)
             with open(self.path, "a", encoding="utf-8") as f:

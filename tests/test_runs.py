@@ -269,6 +269,11 @@ def test_third_party_log_output_goes_to_the_run_log_not_the_terminal(td_env, tmp
     assert len(summary) == 1 and str(len(log)) in summary[0], r.stderr
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["third_party_log"] == {"file": "third_party.log", "lines": len(log)}
+    # each keyframe's record names the lines its execution logged (one logger line, one warning)
+    steps = [s for rec in _records(out) for s in rec["steps"]]
+    assert sum(s["sim"]["third_party_log"]["lines"] for s in steps) == len(log)
+    first = steps[0]["sim"]["third_party_log"]
+    assert first["lines"] == 2 and any("noisydep: A numerical error occurs: planted" in m for m in first["messages"])
 
 
 def test_damaged_run_files_are_one_line_errors(td_env, tmp_path):
