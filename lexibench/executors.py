@@ -331,10 +331,7 @@ class ProcessPoolExecutor(Executor):
                         remaining -= 1
                         yield crashed
                     if remaining > 0:
-                        new = self._spawn()
-                        self._await_ready(new)
-                        self.idle.remove(new)
-                        dispatch(new)
+                        self._replace(dispatch)
                     continue
                 if kind == "idle":
                     dispatch(wid)
@@ -354,13 +351,17 @@ class ProcessPoolExecutor(Executor):
                     remaining -= 1
                     yield record
                 if remaining > 0:
-                    new = self._spawn()
-                    self._await_ready(new)
-                    self.idle.remove(new)
-                    dispatch(new)
+                    self._replace(dispatch)
             # a worker left idle for lack of work picks up shards requeued after a crash
             while pending and self.idle:
                 dispatch(self.idle.pop(0))
+
+    def _replace(self, dispatch) -> None:
+        """A fresh worker in place of a lost one, handed the next shard."""
+        new = self._spawn()
+        self._await_ready(new)
+        self.idle.remove(new)
+        dispatch(new)
 
     def _hung(self, holding: dict[int, list[WorkItem]]) -> list[int]:
         """Workers holding an episode that have not answered for the limit plus its grace."""
