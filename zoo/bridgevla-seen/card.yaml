@@ -35,9 +35,10 @@ training:
     per_task: null
     samples: 2336
     regenerate: lexibench demos collect --suite seen --per-task 20 --workers 2 --out DEMOS
+    digest: ec40ca2b59cf7b3d
   schedule:
     steps_planned: 30000
-    steps_done: 7981
+    steps_done: 10314
     batch_size: 16
     lr: 0.001
     weight_decay: 0.0001
@@ -66,8 +67,19 @@ training:
     date: '2026-12-20T13:01:04+00:00'
     command: lexibench train policy --backbone bridgevla --suite seen --demos DEMOS --steps 30000 --lr 1e-3 --seed
       0 --zoo bridgevla-seen --threads 2 --stop-after 52 --quiet
+  - start_step: 7981
+    end_step: 10314
+    wall_s: 3790.2
+    machine: 2 CPU cores, 24 GiB, x86_64 AVX2
+    device: cpu
+    threads: 2
+    commit: 168399c0c412-dirty
+    date: '2026-12-21T20:07:39+00:00'
+    command: lexibench train policy --backbone bridgevla --suite seen --demos DEMOS --steps 30000 --lr 1e-3 --seed
+      0 --zoo bridgevla-seen --threads 2 --stop-after 106 --quiet
+    demos_digest: ec40ca2b59cf7b3d
 evaluation:
-  step: 7981
+  step: 10314
   command: lexibench run --suite seen --backbone bridgevla --backbone-option checkpoint=zoo:bridgevla-seen --seeds
     0,1,2 --episodes 5 && lexibench run --suite unseen --backbone bridgevla --backbone-option checkpoint=zoo:bridgevla-seen
     --seeds 0,1,2 --episodes 5
@@ -81,51 +93,51 @@ evaluation:
     tasks: 26
   groups:
     unseen:
-      mean: 27.5
-      std: 4.33
+      mean: 29.17
+      std: 3.82
     seen:
-      mean: 37.41
-      std: 1.7
+      mean: 38.89
+      std: 3.33
     overall:
-      mean: 34.36
-      std: 2.47
+      mean: 35.9
+      std: 3.47
   tasks:
     close_jar:
       mean: 33.33
       std: 23.09
     light_bulb_in:
-      mean: 33.33
+      mean: 26.67
       std: 11.55
     open_drawer:
       mean: 80.0
-      std: 20.0
+      std: 0.0
     place_cups:
       mean: 0.0
       std: 0.0
     place_shape_in_shape_sorter:
-      mean: 33.33
+      mean: 46.67
       std: 23.09
     push_buttons:
       mean: 26.67
-      std: 30.55
+      std: 11.55
     put_groceries_in_cupboard:
-      mean: 100.0
-      std: 0.0
+      mean: 93.33
+      std: 11.55
     reach_and_drag:
-      mean: 0.0
-      std: 0.0
+      mean: 6.67
+      std: 11.55
     slide_block_to_color_target:
+      mean: 33.33
+      std: 30.55
+    stack_blocks:
+      mean: 26.67
+      std: 23.09
+    place_wine_at_rack_location:
+      mean: 20.0
+      std: 20.0
+    sweep_to_dustpan_of_size:
       mean: 13.33
       std: 11.55
-    stack_blocks:
-      mean: 20.0
-      std: 0.0
-    place_wine_at_rack_location:
-      mean: 26.67
-      std: 11.55
-    sweep_to_dustpan_of_size:
-      mean: 0.0
-      std: 0.0
     insert_onto_square_peg:
       mean: 0.0
       std: 0.0
@@ -133,25 +145,25 @@ evaluation:
       mean: 100.0
       std: 0.0
     put_item_in_drawer:
-      mean: 20.0
-      std: 20.0
+      mean: 46.67
+      std: 30.55
     put_money_in_safe:
-      mean: 73.33
-      std: 11.55
+      mean: 40.0
+      std: 20.0
     stack_cups:
       mean: 13.33
-      std: 11.55
+      std: 23.09
     turn_tap:
-      mean: 100.0
-      std: 0.0
+      mean: 93.33
+      std: 11.55
     close_drawer:
-      mean: 26.67
-      std: 30.55
+      mean: 60.0
+      std: 34.64
     open_jar:
       mean: 0.0
       std: 0.0
     pick_up_cup:
-      mean: 73.33
+      mean: 66.67
       std: 11.55
     phone_on_base:
       mean: 0.0
@@ -163,21 +175,26 @@ evaluation:
       mean: 0.0
       std: 0.0
     lamp_on:
-      mean: 26.67
-      std: 23.09
-    press_switch:
-      mean: 93.33
+      mean: 6.67
       std: 11.55
-  date: '2026-12-20T13:14:31+00:00'
-  commit: 0d8dfa002c22
+    press_switch:
+      mean: 100.0
+      std: 0.0
+  date: '2026-12-21T20:49:00+00:00'
+  commit: b10c5530f096-dirty
   runs:
-  - bvla-seen-7981
-  - bvla-unseen-7981
+  - bvla-seen-10314
+  - bvla-unseen-10314
 history:
 - step: 7981
   date: '2026-12-20T13:14:31+00:00'
   evaluation: unseen 27.5 ± 4.3, seen 37.4 ± 1.7, overall 34.4 ± 2.5 (seen+unseen, 3 seeds x 5 episodes)
   note: 'first zoo entry: two stints, lr still 0.86x its peak (cosine over the planned 30,000 steps)'
+- step: 10314
+  date: '2026-12-21T20:49:00+00:00'
+  evaluation: unseen 29.2 ± 3.8, seen 38.9 ± 3.3, overall 35.9 ± 3.5 (seen+unseen, 3 seeds x 5 episodes)
+  note: third stint on an AVX2-only 2-core machine (1.6 s/step); seen +1.5 points over step 7,981, within the seed
+    spread
 config:
   scene_centre:
   - 0.0
