@@ -152,7 +152,13 @@ def _train(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, r
         raise LexibenchError(f"no demo files for suite {suite.name!r} in {demos_dir} (expected <task>.h5)")
     if missing:
         click.echo(f"warning: no demos for {len(missing)} task(s) of {suite.name}: {', '.join(missing)}", err=True)
-    demos_digest = _check_demos(zoo_entry, files) if zoo_entry is not None else None
+    if zoo_entry is not None:
+        from lexibench.zoo import commit_id
+
+        commit = commit_id()  # the code this stint runs, before minutes of sample building
+        demos_digest = _check_demos(zoo_entry, files)
+    else:
+        commit = demos_digest = None
     cache = artifacts_root() / "cache" / "backbone-samples"
     samples = build_samples(files, cfg.cameras, cfg.num_points, per_task, cache, log)
     lang = encode(samples.instructions, cache / "text-embeddings.npz")
@@ -182,9 +188,6 @@ def _train(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, r
                        "missing_tasks": missing}}
     log(f"training {backbone} on {len(samples)} samples ({len(samples.tasks)} tasks) -> {out}")
     start_step = int(read_meta(out)["train"]["step"]) if resume and (out / "checkpoint.json").exists() else 0
-    from lexibench.zoo import commit_id
-
-    commit = commit_id() if zoo_entry is not None else None  # the code this stint runs
     t0 = time.time()
     try:
         meta = train(backbone, samples, cfg, out, opts, injector=injector, conditioning=conditioning, lang=lang,
