@@ -154,9 +154,8 @@ def ablation_variants(registry: Any = None) -> list[AblationVariant]:
 def add_variant_arms(arms: list[ArmConfig], variants: list[AblationVariant], values: dict[str, Any]) -> list[ArmConfig]:
     """``arms`` plus the arms of every variant whose option was given."""
     out = list(arms)
-    for v in variants:
-        if values.get(v.name) not in (None, False, ()):
-            out += v.arms(list(arms), values[v.name])
+    for v in asked_variants(variants, values):
+        out += v.arms(list(arms), values[v.name])
     return out
 
 

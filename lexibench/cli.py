@@ -232,7 +232,7 @@ def _execute(suite_name, seeds, episodes, task_names, workers, executor_kind, ad
     executor = make_executor(workers, executor_kind, address, ray_num_cpus, ray_num_gpus,
                              time_limit_s=episode_timeout or None)
     summary = evaluate(config, run_dir, workers=workers, show_progress=not (quiet or as_json), executor=executor,
-                       recording=recording, episode_timeout_s=episode_timeout or None)
+                       recording=recording)
     if as_json:
         tables = build_tables([str(run_dir)])
         click.echo(json.dumps({"run_dir": str(run_dir), "planned": summary.planned, "completed": summary.completed,

@@ -117,7 +117,8 @@ def evaluate(config: RunConfig, run_dir: Path, workers: int = 1, show_progress: 
     ``interrupted`` and re-raises, losing nothing that finished. ``recording`` asks for
     rollout videos (:mod:`lexibench.video`); they are written here, by the driver, into
     ``run_dir/videos/`` before their record is appended. ``episode_timeout_s`` is the
-    executor's episode wall-clock limit, noted in the manifest.
+    episode wall-clock limit of the executor built here when none is given; the manifest
+    notes the limit of the executor that runs.
     """
     registry = registry or get_registry()
     # Resolve names before any process starts, so a typo fails in a second with one line.
@@ -143,7 +144,7 @@ def evaluate(config: RunConfig, run_dir: Path, workers: int = 1, show_progress: 
     os.environ[thirdparty.ENV_VAR] = str(log_path.resolve())  # the workers (spawned now) inherit it
     try:
         return _evaluate(config, store, plan, planned, items, executor, run_dir, show_progress, on_record,
-                         log_path, before, registry, {"workers": workers, "episode_timeout_s": episode_timeout_s})
+                         log_path, before, registry, {"workers": workers, "episode_timeout_s": executor.time_limit_s})
     finally:
         if previous_env is None:
             os.environ.pop(thirdparty.ENV_VAR, None)

@@ -166,6 +166,9 @@ def crash_record(config: RunConfig, item: WorkItem, worker: int, error: str, att
 class Executor:
     """Builds workers (:meth:`start`), runs items (:meth:`run`), releases them (:meth:`shutdown`)."""
 
+    #: each episode's wall-clock limit in seconds (None: none), noted in the run's manifest
+    time_limit_s: float | None = None
+
     def start(self, config: RunConfig, n_items: int) -> None:
         """Build every worker; raise :class:`LexibenchError` if one cannot be built."""
         raise NotImplementedError
@@ -190,7 +193,7 @@ class SerialExecutor(Executor):
 
     def __init__(self, registry: Registry | None = None, time_limit_s: float | None = DEFAULT_EPISODE_TIMEOUT_S):
         self.registry = registry
-        self.time_limit_s = time_limit_s
+        self.time_limit_s = time_limit_s or None
         self.worker: EpisodeWorker | None = None
 
     def start(self, config: RunConfig, n_items: int) -> None:

@@ -48,15 +48,15 @@ class EpisodeTimeLimit(BaseException):
 
 
 @contextlib.contextmanager
-def wall_clock_limit(seconds: float | None) -> Iterator[bool]:
+def wall_clock_limit(seconds: float | None) -> Iterator[None]:
     """Raise :class:`EpisodeTimeLimit` in the block after ``seconds`` of wall clock.
 
-    Yields whether the limit is armed: it is not without a limit, off a main thread (Ray
-    actors, threads), or where the platform has no interval timer.
+    Not armed without a limit, off a main thread (Ray actors, threads), or where the
+    platform has no interval timer.
     """
     armed = bool(seconds) and threading.current_thread() is threading.main_thread() and hasattr(signal, "setitimer")
     if not armed:
-        yield False
+        yield
         return
 
     def _expired(signum, frame):
@@ -65,10 +65,18 @@ def wall_clock_limit(seconds: float | None) -> Iterator[bool]:
     previous = signal.signal(signal.SIGALRM, _expired)
     signal.setitimer(signal.ITIMER_REAL, float(seconds))
     try:
-        yield True
+        yield
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0.0)
         signal.signal(signal.SIGALRM, previous)
+
+
+def _logged(call: Any) -> tuple[Any, dict | None]:
+    """``call()`` and the third-party log lines it produced (:func:`lexibench.thirdparty.take`);
+    lines logged before it (the policy's) are dropped."""
+    thirdparty.take()
+    out = call()
+    return out, thirdparty.take()
 
 
 def checked_action(action: Any) -> KeyframeAction:
@@ -187,9 +195,7 @@ def run_episode(sim: Simulator, policy: Policy, task: TaskSpec, key: EpisodeKey,
                 stage = "simulator"
                 if recorder is not None:
                     recorder.keyframe(ep.record["keyframes"] + 1, action.info)
-                thirdparty.take()  # what the policy's call logged is not the step's
-                result = sim.step(action)
-                logged = thirdparty.take()
+                result, logged = _logged(lambda: sim.step(action))
                 if logged is not None:
                     result.info = {**(result.info or {}), "third_party_log": logged}
                 if recorder is not None:
@@ -233,11 +239,10 @@ def run_episode_batch(sim: Simulator, policy: Policy, task: TaskSpec, keys: Sequ
                            for e, a in zip(eps, policy.act_batch([None if e.done else e.obs for e in eps]))]
                 t1 = time.perf_counter()
                 stage = "simulator"
-                thirdparty.take()
-                results = sim.step_batch([None if e.done else a for e, a in zip(eps, actions)])
+                results, logged = _logged(lambda: sim.step_batch([None if e.done else a
+                                                                   for e, a in zip(eps, actions)]))
                 t2 = time.perf_counter()
-                logged = thirdparty.take()  # one batched call: its lines are every running scene's
-                if logged is not None:
+                if logged is not None:  # one batched call: its lines are every running scene's
                     for r in results:
                         if r is not None:
                             r.info = {**(r.info or {}), "third_party_log": {**logged, "batch": len(running)}}
