@@ -18,6 +18,7 @@ import yaml
 
 from . import __version__
 from .errors import LexibenchError
+from .limits import DEFAULT_EPISODE_TIMEOUT_S
 
 EXPORT_FORMATS = ("markdown", "latex", "csv", "json")
 
@@ -92,6 +93,13 @@ def _tasks(ctx, param, value: str | None):
     if not tasks:
         raise click.BadParameter(f"expected comma-separated task names, got {value!r}")
     return tasks
+
+
+def _run_id(ctx, param, value: str | None):
+    # a run id names a directory under the results root; a path would leave it (--out takes paths)
+    if value is not None and (not value.strip() or value in (".", "..") or "/" in value or os.sep in value):
+        raise click.BadParameter(f"expected a plain name (a directory goes to --out), got {value!r}")
+    return value
 
 
 def ensure_group(cli: click.Group, name: str, help_text: str) -> click.Group:
@@ -174,11 +182,11 @@ def _run_common(f):
                      help="CPUs per Ray worker."),
         click.option("--ray-num-gpus", type=click.FloatRange(min=0), default=0.0, show_default=True,
                      help="GPUs (or a fraction) per Ray worker, for policy inference."),
-        click.option("--episode-timeout", type=click.FloatRange(min=0), default=900.0, show_default=True,
-                     metavar="SECONDS", help="Wall-clock limit of one episode; past it the episode is recorded "
+        click.option("--episode-timeout", type=click.FloatRange(min=0), default=DEFAULT_EPISODE_TIMEOUT_S,
+                     show_default=True, metavar="SECONDS", help="Wall-clock limit of one episode; past it the episode is recorded "
                                              "as wall_timeout and the run goes on (0: no limit)."),
         click.option("--out", type=click.Path(file_okay=False), help="Run directory (default: results/RUN_ID)."),
-        click.option("--run-id", help="Run id; an existing run with this id is resumed."),
+        click.option("--run-id", callback=_run_id, help="Run id; an existing run with this id is resumed."),
         click.option("--resume", is_flag=True, help="Complete an existing run of the same command."),
         click.option("--sim-option", "sim_options", multiple=True, callback=_options, metavar="KEY=VALUE",
                      help="Simulator option (repeatable), overriding the suite's simulator_options."),

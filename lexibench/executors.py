@@ -29,6 +29,7 @@ from typing import Any, Iterator, Sequence
 
 from .errors import LexibenchError
 from .interfaces import Policy, Simulator
+from .limits import DEFAULT_EPISODE_TIMEOUT_S
 from .plugins import Registry, get_registry
 from .protocol import ArmConfig, RunConfig, WorkItem, make_shards
 from .runner import run_episode, run_episode_batch
@@ -45,11 +46,6 @@ def build_policy(registry: Registry, arm: ArmConfig) -> Policy:
         if not isinstance(policy, Policy):
             raise LexibenchError(f"wrapper {arm.wrapper!r} did not return a lexibench Policy")
     return policy
-
-
-#: Wall-clock seconds an episode may take before it is recorded as ``wall_timeout``
-#: (``--episode-timeout``; 0 turns the limit off). Far above any healthy episode here.
-DEFAULT_EPISODE_TIMEOUT_S = 900.0
 
 
 def hang_grace_s(time_limit_s: float) -> float:
