@@ -215,13 +215,20 @@ def _recording(record_video: int, record_failures: bool):
 def _execute(suite_name, seeds, episodes, task_names, workers, executor_kind, address, ray_num_cpus, ray_num_gpus,
              out, run_id, resume, sim_options, quiet, as_json, arms, recording=None, profile=None,
              episode_timeout=None):
-    from .evaluate import default_run_id, evaluate, results_root
+    from .evaluate import check_names, check_run_dir, default_run_id, evaluate, results_root
     from .executors import make_executor
+    from .plugins import get_registry
     from .protocol import RunConfig
     from .report import build_tables, render_text, to_json
     from .suite import resolve_suite
 
     suite = resolve_suite(suite_name)
+    # what is cheap to check goes before the plugins prepare the arms (that can build for hours)
+    if out and run_id:
+        raise LexibenchError("give either --out or --run-id, not both")
+    check_names(get_registry(), suite.simulator, arms)
+    if out:
+        check_run_dir(out)
     plan = _prepare_arms(arms, suite, profile, quiet or as_json)
     if profile is not None:  # an explicit profile also sets the evaluation scale; else the suite's protocol
         seeds = seeds or (tuple(plan["seeds"]) if plan.get("seeds") else None)
@@ -230,8 +237,6 @@ def _execute(suite_name, seeds, episodes, task_names, workers, executor_kind, ad
         suite=suite, seeds=seeds or suite.seeds, episodes=episodes or suite.episodes, arms=arms,
         simulator=suite.simulator, simulator_options={**suite.simulator_options, **sim_options}, tasks=task_names,
     )
-    if out and run_id:
-        raise LexibenchError("give either --out or --run-id, not both")
     explicit = bool(out or run_id)
     run_dir = Path(out) if out else results_root() / (run_id or default_run_id(config))
     if (run_dir / "manifest.json").exists() and not (resume or explicit):

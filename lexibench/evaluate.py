@@ -6,7 +6,7 @@ import os
 import re
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Sequence
 
 from . import thirdparty
 from .errors import LexibenchError
@@ -51,6 +51,18 @@ def lexicon_run_arms(backbone: str, planner: str | None, wrapper: str,
     evaluated on one plan (identical episodes), so the report pairs them."""
     return [arm_from_cli(backbone, False, None, wrapper, dict(backbone_options)),
             arm_from_cli(backbone, True, planner, wrapper, dict(backbone_options))]
+
+
+def check_names(registry: Registry, simulator: str, arms: Sequence[ArmConfig]) -> None:
+    """One line for an unknown simulator, backbone, wrapper or planner name, before anything is
+    built (the CLI calls it before the plugins prepare the arms, which can take hours)."""
+    registry.get("simulator", simulator)
+    for arm in arms:
+        registry.get("backbone", arm.backbone)
+        if arm.wrapper:
+            registry.get("wrapper", arm.wrapper)
+        if arm.planner:
+            registry.get("planner", arm.planner)
 
 
 def check_run_dir(run_dir: str | Path) -> None:
@@ -122,13 +134,7 @@ def evaluate(config: RunConfig, run_dir: Path, workers: int = 1, show_progress: 
     """
     registry = registry or get_registry()
     # Resolve names before any process starts, so a typo fails in a second with one line.
-    registry.get("simulator", config.simulator)
-    for arm in config.arms:
-        registry.get("backbone", arm.backbone)
-        if arm.wrapper:
-            registry.get("wrapper", arm.wrapper)
-        if arm.planner:
-            registry.get("planner", arm.planner)
+    check_names(registry, config.simulator, config.arms)
     check_run_dir(run_dir)
     store = RunStore(run_dir)
     plan = config.plan()

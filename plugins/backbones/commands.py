@@ -73,7 +73,9 @@ def train_policy(backbone, suite_name, demos_dir, per_task, steps, minutes, out_
                not no_augment, parse_options(options), threads, quiet, device=device, stop_after=stop_after,
                zoo_entry=zoo_entry, init_from=init_from)
     except LexibenchError as exc:
-        raise click.ClickException(str(exc)) from None
+        error = click.ClickException(str(exc))
+        error.exit_code = exc.exit_code  # bad input: 2, as every other command
+        raise error from None
 
 
 def _train(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, resume, subtask_codes, lexicon_dir,

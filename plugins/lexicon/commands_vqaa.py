@@ -95,7 +95,10 @@ def train_codebook_cmd(dataset_dir, synthetic, synthetic_segments, config_file, 
         if "=" not in item:
             raise click.BadParameter(f"expected KEY=VALUE, got {item!r}", param_hint="--set")
         k, v = item.split("=", 1)
-        fields[k.strip()] = yaml.safe_load(v)
+        try:
+            fields[k.strip()] = yaml.safe_load(v)
+        except yaml.YAMLError:
+            raise click.BadParameter(f"cannot parse the value of {k!r}: {v!r}", param_hint="--set") from None
     config = None
     if config_file or variant or fields:
         if config_file:

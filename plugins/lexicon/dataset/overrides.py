@@ -55,7 +55,9 @@ def load_overrides(path: str | Path) -> dict[tuple[str, int], list[int]]:
     """
     path = Path(path)
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise LexibenchError(f"{path}: cannot read override file (not UTF-8 text, byte {exc.start})") from None
     except OSError as exc:
         raise LexibenchError(f"{path}: cannot read override file ({exc.strerror or exc})") from None
     try:

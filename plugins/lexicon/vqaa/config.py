@@ -146,7 +146,9 @@ class VQAAConfig:
         """Read a YAML or JSON file of config fields (a ``variant`` key applies that variant first)."""
         path = Path(path)
         try:
-            text = path.read_text()
+            text = path.read_text(encoding="utf-8")
+        except UnicodeDecodeError as exc:
+            raise LexibenchError(f"cannot read the config file {path}: not UTF-8 text (byte {exc.start})") from None
         except OSError as exc:
             raise LexibenchError(f"cannot read the config file {path}: {exc.strerror}") from None
         try:
@@ -157,7 +159,10 @@ class VQAAConfig:
 
                 data = yaml.safe_load(text)
         except Exception as exc:  # yaml/json parse errors: one line
-            raise LexibenchError(f"cannot parse the config file {path}: {exc}") from None
+            mark = getattr(exc, "problem_mark", None)
+            where = f" (line {mark.line + 1})" if mark is not None else ""
+            problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+            raise LexibenchError(f"cannot parse the config file {path}{where}: {problem}") from None
         if data is None:
             data = {}
         if not isinstance(data, dict):
