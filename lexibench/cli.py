@@ -11,7 +11,7 @@ import os
 import signal
 import sys
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import click
 import yaml
@@ -23,16 +23,28 @@ from .limits import DEFAULT_EPISODE_TIMEOUT_S
 EXPORT_FORMATS = ("markdown", "latex", "csv", "json")
 
 
-def _seeds(ctx, param, value: str | None):
-    if value is None:
-        return None
-    try:
-        seeds = tuple(int(s) for s in value.split(",") if s.strip())
-    except ValueError:
-        raise click.BadParameter(f"expected comma-separated integers, got {value!r}") from None
-    if not seeds or min(seeds) < 0 or len(set(seeds)) != len(seeds):
-        raise click.BadParameter(f"expected distinct non-negative integers, got {value!r}")
-    return seeds
+def comma_separated(kind: Callable[[str], Any], what: str, valid: Callable[[Any], bool], requirement: str):
+    """A click callback reading ``"a,b,c"`` as a tuple of distinct ``kind`` values, each ``valid``.
+
+    ``what`` names the items for a malformed list ("integers"), ``requirement`` the rule for
+    an empty, invalid or repeated one ("distinct non-negative integers"); both errors are
+    click's one-line usage errors. For plugins' options too (``--monitor-errors 0,0.1``).
+    """
+    def callback(ctx, param, value: str | None):
+        if value is None:
+            return None
+        try:
+            items = tuple(kind(s) for s in value.split(",") if s.strip())
+        except ValueError:
+            raise click.BadParameter(f"expected comma-separated {what}, got {value!r}") from None
+        if not items or not all(valid(v) for v in items) or len(set(items)) != len(items):
+            raise click.BadParameter(f"expected {requirement}, got {value!r}")
+        return items
+
+    return callback
+
+
+_seeds = comma_separated(int, "integers", lambda s: s >= 0, "distinct non-negative integers")
 
 
 def parse_options(values: tuple[str, ...] | list[str]) -> dict[str, Any]:

@@ -16,6 +16,7 @@ from typing import Any
 
 import click
 
+from lexibench.cli import comma_separated
 from lexibench.errors import LexibenchError
 from lexibench.protocol import ArmConfig
 
@@ -85,16 +86,7 @@ def monitor_quality_plot(tables: Any, run_dir: Path, arms: list[ArmConfig]) -> P
                          "Monitor quality")
 
 
-def _rates(ctx, param, value: str | None):
-    if value is None:
-        return None
-    try:
-        rates = tuple(float(r) for r in value.split(",") if r.strip())
-    except ValueError:
-        raise click.BadParameter(f"expected comma-separated numbers, got {value!r}") from None
-    if not rates or any(not 0.0 <= r <= 1.0 for r in rates) or len(set(rates)) != len(rates):
-        raise click.BadParameter(f"expected distinct rates in [0, 1], got {value!r}")
-    return rates
+_rates = comma_separated(float, "numbers", lambda r: 0.0 <= r <= 1.0, "distinct rates in [0, 1]")
 
 
 def register(register_variant) -> None:
