@@ -35,10 +35,10 @@ training:
     per_task: null
     samples: 2336
     regenerate: lexibench demos collect --suite seen --per-task 20 --workers 2 --out DEMOS
-    digest: ec40ca2b59cf7b3d
+    digest: 9f24f13ec61f7d1e
   schedule:
     steps_planned: 30000
-    steps_done: 10314
+    steps_done: 16887
     batch_size: 16
     lr: 0.001
     weight_decay: 0.0001
@@ -78,8 +78,19 @@ training:
     command: lexibench train policy --backbone bridgevla --suite seen --demos DEMOS --steps 30000 --lr 1e-3 --seed
       0 --zoo bridgevla-seen --threads 2 --stop-after 106 --quiet
     demos_digest: ec40ca2b59cf7b3d
+  - start_step: 10314
+    end_step: 16887
+    wall_s: 5100.4
+    machine: 2 CPU cores, 24 GiB, x86_64 AVX512
+    device: cpu
+    threads: 2
+    commit: 2ae600053784-dirty
+    date: '2026-12-22T02:28:55+00:00'
+    command: lexibench train policy --backbone bridgevla --suite seen --demos DEMOS --steps 30000 --lr 1e-3 --seed
+      0 --zoo bridgevla-seen --threads 2 --stop-after 85 --quiet
+    demos_digest: 9f24f13ec61f7d1e
 evaluation:
-  step: 10314
+  step: 16887
   command: lexibench run --suite seen --backbone bridgevla --backbone-option checkpoint=zoo:bridgevla-seen --seeds
     0,1,2 --episodes 5 && lexibench run --suite unseen --backbone bridgevla --backbone-option checkpoint=zoo:bridgevla-seen
     --seeds 0,1,2 --episodes 5
@@ -93,77 +104,77 @@ evaluation:
     tasks: 26
   groups:
     unseen:
-      mean: 29.17
-      std: 3.82
+      mean: 35.0
+      std: 7.5
     seen:
-      mean: 38.89
-      std: 3.33
+      mean: 42.22
+      std: 1.11
     overall:
-      mean: 35.9
-      std: 3.47
+      mean: 40.0
+      std: 2.04
   tasks:
     close_jar:
       mean: 33.33
-      std: 23.09
+      std: 11.55
     light_bulb_in:
-      mean: 26.67
+      mean: 33.33
       std: 11.55
     open_drawer:
-      mean: 80.0
-      std: 0.0
+      mean: 86.67
+      std: 11.55
     place_cups:
       mean: 0.0
       std: 0.0
     place_shape_in_shape_sorter:
-      mean: 46.67
-      std: 23.09
+      mean: 53.33
+      std: 11.55
     push_buttons:
-      mean: 26.67
+      mean: 6.67
       std: 11.55
     put_groceries_in_cupboard:
       mean: 93.33
       std: 11.55
     reach_and_drag:
-      mean: 6.67
-      std: 11.55
-    slide_block_to_color_target:
-      mean: 33.33
-      std: 30.55
-    stack_blocks:
-      mean: 26.67
-      std: 23.09
-    place_wine_at_rack_location:
-      mean: 20.0
-      std: 20.0
-    sweep_to_dustpan_of_size:
-      mean: 13.33
-      std: 11.55
-    insert_onto_square_peg:
       mean: 0.0
       std: 0.0
+    slide_block_to_color_target:
+      mean: 33.33
+      std: 11.55
+    stack_blocks:
+      mean: 33.33
+      std: 11.55
+    place_wine_at_rack_location:
+      mean: 13.33
+      std: 11.55
+    sweep_to_dustpan_of_size:
+      mean: 13.33
+      std: 23.09
+    insert_onto_square_peg:
+      mean: 13.33
+      std: 11.55
     meat_off_grill:
       mean: 100.0
       std: 0.0
     put_item_in_drawer:
-      mean: 46.67
-      std: 30.55
-    put_money_in_safe:
-      mean: 40.0
-      std: 20.0
-    stack_cups:
-      mean: 13.33
-      std: 23.09
-    turn_tap:
-      mean: 93.33
+      mean: 73.33
       std: 11.55
+    put_money_in_safe:
+      mean: 53.33
+      std: 11.55
+    stack_cups:
+      mean: 20.0
+      std: 20.0
+    turn_tap:
+      mean: 100.0
+      std: 0.0
     close_drawer:
-      mean: 60.0
-      std: 34.64
+      mean: 53.33
+      std: 23.09
     open_jar:
       mean: 0.0
       std: 0.0
     pick_up_cup:
-      mean: 66.67
+      mean: 86.67
       std: 11.55
     phone_on_base:
       mean: 0.0
@@ -175,16 +186,16 @@ evaluation:
       mean: 0.0
       std: 0.0
     lamp_on:
-      mean: 6.67
-      std: 11.55
+      mean: 40.0
+      std: 34.64
     press_switch:
       mean: 100.0
       std: 0.0
-  date: '2026-12-21T20:49:00+00:00'
-  commit: b10c5530f096-dirty
+  date: '2026-12-22T02:49:58+00:00'
+  commit: 037119dd35bb-dirty
   runs:
-  - bvla-seen-10314
-  - bvla-unseen-10314
+  - seen-s4
+  - unseen-s4
 history:
 - step: 7981
   date: '2026-12-20T13:14:31+00:00'
@@ -195,6 +206,10 @@ history:
   evaluation: unseen 29.2 ± 3.8, seen 38.9 ± 3.3, overall 35.9 ± 3.5 (seen+unseen, 3 seeds x 5 episodes)
   note: third stint on an AVX2-only 2-core machine (1.6 s/step); seen +1.5 points over step 7,981, within the seed
     spread
+- step: 16887
+  date: '2026-12-22T02:49:58+00:00'
+  evaluation: unseen 35.0 ± 7.5, seen 42.2 ± 1.1, overall 40.0 ± 2.0 (seen+unseen, 3 seeds x 5 episodes)
+  note: 4th stint on an AVX-512 machine (0.46-0.51 s/step undisturbed); demos digest 9f24f13ec61f7d1e
 config:
   scene_centre:
   - 0.0
