@@ -70,8 +70,8 @@ class WipeDeskEnv(LexiTableEnv):
         self.dirt = self.all_dirt[:n]
         for d, p in zip(self.dirt, spots):
             d.set_pose(sapien.Pose([p[0], p[1], self.DIRT_HALF[2]], yaw_quat(rng.uniform(0, np.pi / 2))))
-        for k, d in enumerate(self.all_dirt[n:]):  # unused spots wait far off the table's work area
-            d.set_pose(sapien.Pose([0.35, 0.35 + 0.05 * k, self.DIRT_HALF[2]]))
+        for k, d in enumerate(self.all_dirt[n:]):  # unused spots wait far off the crop and every view
+            d.set_pose(sapien.Pose([-0.5, 0.8 + 0.05 * k, self.DIRT_HALF[2]]))
         self.sponge.set_pose(sapien.Pose([rng.uniform(*self.SPONGE_X), rng.uniform(*self.SPONGE_Y),
                                           self.SPONGE_HALF[2]], yaw_quat(rng.uniform(-self.SPONGE_YAW,
                                                                                      self.SPONGE_YAW))))
