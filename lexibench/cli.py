@@ -47,6 +47,16 @@ def comma_separated(kind: Callable[[str], Any], what: str, valid: Callable[[Any]
 _seeds = comma_separated(int, "integers", lambda s: s >= 0, "distinct non-negative integers")
 
 
+def input_error(error: str | LexibenchError) -> click.ClickException:
+    """A click error for bad input that exits with :class:`LexibenchError`'s status (2).
+
+    For plugin commands that turn a ``LexibenchError`` into a click error (so that click's
+    own runner, not only :func:`main`, shows it as one line)."""
+    wrapped = click.ClickException(str(error))
+    wrapped.exit_code = LexibenchError.exit_code if isinstance(error, str) else error.exit_code
+    return wrapped
+
+
 def parse_options(values: tuple[str, ...] | list[str]) -> dict[str, Any]:
     """``KEY=VALUE`` strings -> a dict, each value read as YAML (``3`` an int, ``true`` a
     bool, ``[a,b]`` a list, anything else a string); a malformed one is click's one-line

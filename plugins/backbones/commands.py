@@ -64,7 +64,7 @@ def train_policy(backbone, suite_name, demos_dir, per_task, steps, minutes, out_
                  lexicon_dir, codes_file, subtask_only, adapter_dir, wording, batch_size, lr, seed, no_augment,
                  options, threads, device, stop_after, zoo_entry, init_from, quiet):
     """Train a keyframe backbone on the suite's demos (resumable; checkpoints in safetensors)."""
-    from lexibench.cli import parse_options
+    from lexibench.cli import input_error, parse_options
     from lexibench.errors import LexibenchError
 
     try:
@@ -73,9 +73,7 @@ def train_policy(backbone, suite_name, demos_dir, per_task, steps, minutes, out_
                not no_augment, parse_options(options), threads, quiet, device=device, stop_after=stop_after,
                zoo_entry=zoo_entry, init_from=init_from)
     except LexibenchError as exc:
-        error = click.ClickException(str(exc))
-        error.exit_code = exc.exit_code  # bad input: 2, as every other command
-        raise error from None
+        raise input_error(exc) from None
 
 
 def _train(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, resume, subtask_codes, lexicon_dir,

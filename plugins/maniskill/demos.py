@@ -434,12 +434,12 @@ def collect_cmd(suite_name: str, per_task: int, workers: int, out_dir: str | Non
     from lexibench.errors import LexibenchError
     from lexibench.suite import resolve_suite
 
-    from lexibench.cli import parse_options
+    from lexibench.cli import input_error, parse_options
 
     try:
         suite = resolve_suite(suite_name)
     except LexibenchError as exc:
-        raise _input_error(str(exc)) from None
+        raise input_error(exc) from None
     overrides = parse_options(sim_options)
     out = Path(out_dir) if out_dir else Path("demos") / suite.name
     results = collect(suite_name, per_task, out, workers=workers, tasks=tasks or None,
@@ -452,24 +452,19 @@ def collect_cmd(suite_name: str, per_task: int, workers: int, out_dir: str | Non
         sys.exit(1)
 
 
-def _input_error(message: str) -> click.ClickException:
-    """A one-line error about what the user gave: exit status 2, as LexibenchError's."""
-    error = click.ClickException(message)
-    error.exit_code = 2
-    return error
-
-
 @demos.command("digest")
 @click.argument("directory", type=click.Path(exists=True))
 def digest_cmd(directory: str) -> None:
     """Print the content digest of a demo set (compare it with a zoo card's training.data.digest)."""
+    from lexibench.cli import input_error
+
     files = sorted(Path(directory).glob("*.h5")) if Path(directory).is_dir() else [Path(directory)]
     if not files:
-        raise _input_error(f"no demo files (<task>.h5) in {directory}")
+        raise input_error(f"no demo files (<task>.h5) in {directory}")
     try:
         digest = demo_set_digest(files)
     except OSError as exc:
-        raise _input_error(f"cannot read the demos in {directory}: {str(exc).splitlines()[0]}") from None
+        raise input_error(f"cannot read the demos in {directory}: {str(exc).splitlines()[0]}") from None
     click.echo(f"{digest}  ({len(files)} files)")
 
 

@@ -48,9 +48,10 @@ class LexiPokeCubeEnv(PokeCubeEnv):
     def _initialize_episode(self, env_idx: torch.Tensor, options: dict):
         super()._initialize_episode(env_idx, options)
         lo, hi = PEG_X_RANGE
-        x = self.peg.pose.p[..., 0]  # uniform in [-0.1, 0.1]
+        x = self.peg.pose.p[env_idx, 0]  # uniform in [-0.1, 0.1]
         target = lo + (x + 0.1) / 0.2 * (hi - lo)
-        move_along_x((self.peg, self.cube, self.goal_region), target - x)
+        move_along_x((self.peg, self.cube, self.goal_region), env_idx, target - x)
+
 
 TASK = register_task(MSTask(
     sim_task="PokeCube-v1",

@@ -7,7 +7,7 @@ targets are visible red/white discs (PushCube's source shows how to hide the dis
 does not). ``PullCube-v1`` is used unchanged. ``LexiPushCube-v1`` is ``PushCube-v1`` with
 the whole layout moved 0.15 m toward the robot: in the built-in layout the far third of
 the target disc lies beyond x = 0.287 m, where the front camera's view of the table ends,
-so no point cloud held it (``coverage.object_coverage``: 71% of the disc in view at
+so no point cloud held it (``coverage.object_coverage``: 79% of the disc in view at
 worst); moved, the disc is whole in view and the cube stays within reach.
 
 **Randomizations**
@@ -41,17 +41,19 @@ from .parts_builtins import pull_cube_checks, push_cube_checks
 PUSH_LAYOUT_SHIFT_X = -0.15
 
 
-def move_along_x(actors, dx: torch.Tensor | float) -> None:
-    """Move ManiSkill actors by ``dx`` metres along x (a float, or one value per sub-scene).
+def move_along_x(actors, env_idx: torch.Tensor, dx: torch.Tensor | float) -> None:
+    """Move ManiSkill actors by ``dx`` metres along x in the sub-scenes ``env_idx``.
 
-    Called at the end of ``_initialize_episode``; ``set_pose`` writes only the sub-scenes
-    being initialized, so a partial reset moves only those.
+    Called at the end of ``_initialize_episode(env_idx, ...)``; ``dx`` is a float or one
+    value per entry of ``env_idx``. ``set_pose`` there takes one pose per sub-scene being
+    initialized, so only those rows are read and written (a partial reset on the GPU).
     """
     for actor in actors:
         pose = actor.pose
-        shift = torch.zeros_like(pose.p)
-        shift[..., 0] = dx if not isinstance(dx, torch.Tensor) else dx.to(pose.p)
-        actor.set_pose(Pose.create_from_pq(p=pose.p + shift, q=pose.q))
+        p, q = pose.p[env_idx], pose.q[env_idx]
+        shift = torch.zeros_like(p)
+        shift[..., 0] = dx if not isinstance(dx, torch.Tensor) else dx.to(p)
+        actor.set_pose(Pose.create_from_pq(p=p + shift, q=q))
 
 
 @register_env("LexiPushCube-v1", max_episode_steps=50)
@@ -60,7 +62,7 @@ class LexiPushCubeEnv(PushCubeEnv):
 
     def _initialize_episode(self, env_idx: torch.Tensor, options: dict):
         super()._initialize_episode(env_idx, options)
-        move_along_x((self.obj, self.goal_region), PUSH_LAYOUT_SHIFT_X)
+        move_along_x((self.obj, self.goal_region), env_idx, PUSH_LAYOUT_SHIFT_X)
 
 
 PUSH = register_task(MSTask(
