@@ -24,9 +24,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
-import yaml
 
 from .errors import SuiteError
+from .textfile import read_yaml
 from .protocol import ArmConfig
 
 _FILE_KEYS = {"name": str, "description": str, "backbone": str, "planner": str, "arms": list}
@@ -105,15 +105,7 @@ def load_ablation(path: str, default_backbone: str | None = None) -> Ablation:
                 break
         else:
             raise SuiteError(f"unknown ablation {path!r} (give a YAML file or a name in lexibench/suites/ablations/)")
-    try:
-        data = yaml.safe_load(p.read_text(encoding="utf-8"))
-    except UnicodeDecodeError as exc:
-        raise SuiteError(f"{p}: not UTF-8 text (byte {exc.start})") from None
-    except OSError as exc:
-        raise SuiteError(f"{p}: cannot read: {exc.strerror or exc}") from None
-    except yaml.YAMLError as exc:
-        raise SuiteError(f"{p}: invalid YAML: {str(exc).splitlines()[0]}") from None
-    return parse_ablation(data, str(p), default_backbone)
+    return parse_ablation(read_yaml(p, "ablation file", SuiteError), str(p), default_backbone)
 
 
 @dataclass

@@ -121,7 +121,11 @@ def read_records(path: str | os.PathLike) -> list[dict[str, Any]]:
             continue
         last = i == len(lines)  # the text after the last newline: possibly cut off
         try:
-            rec = json.loads(raw)
+            try:
+                text = raw.decode("utf-8")
+            except UnicodeDecodeError as exc:
+                raise ValueError(f"not UTF-8 text, byte {exc.start}") from None
+            rec = json.loads(text)
             if not isinstance(rec, dict):
                 raise ValueError("not an episode record")
             missing = [k for k in RECORD_KEYS if k not in rec]

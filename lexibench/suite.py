@@ -29,9 +29,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
 
 from .errors import SuiteError
+from .textfile import read_yaml
 from .interfaces import TaskSpec
 
 #: seen: policies train on it; unseen: policy-unseen (evaluation only); extra: a task that
@@ -104,7 +104,7 @@ def _type_name(t: type) -> str:
 
 def _check_keys(where: str, data: Any, schema: dict[str, type], required: tuple[str, ...], fail) -> None:
     if not isinstance(data, dict):
-        fail(where or "(top level)", f"must be a mapping, got {type(data).__name__}")
+        fail(where.rstrip(".") or "(top level)", f"must be a mapping, got {type(data).__name__}")
     for key in data:
         if key not in schema:
             fail(f"{where}{key}", f"unknown key (allowed: {', '.join(schema)})")
@@ -185,20 +185,7 @@ def parse_suite(data: Any, source: str = "<suite>") -> Suite:
 def load_suite_file(path: str | os.PathLike) -> Suite:
     """Load and validate one suite file."""
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except UnicodeDecodeError as exc:
-        raise SuiteError(f"{p}: not UTF-8 text (byte {exc.start})") from None
-    except OSError as exc:
-        raise SuiteError(f"{p}: cannot read: {exc.strerror or exc}") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}" if mark else "(parse)"
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise SuiteError(f"{p}: {where}: invalid YAML: {problem}") from None
-    return parse_suite(data, str(p))
+    return parse_suite(read_yaml(p, "suite", SuiteError), str(p))
 
 
 def shipped_suites() -> Path:

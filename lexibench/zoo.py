@@ -23,6 +23,7 @@ import yaml
 
 from . import atomic
 from .errors import LexibenchError
+from .textfile import read_yaml
 
 CARD = "card.yaml"
 CARD_FORMAT = "lexibench-zoo-card/1"
@@ -143,10 +144,7 @@ def load_card(name_or_dir: str | Path) -> dict[str, Any]:
     p = d / CARD
     if not p.is_file():
         raise LexibenchError(f"no zoo entry {d.name!r} (no {CARD} in {d}); see `lexibench zoo list`")
-    try:
-        card = yaml.safe_load(p.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
-        raise LexibenchError(f"unreadable zoo card {p}: {type(exc).__name__}") from None
+    card = read_yaml(p, "zoo card")
     validate_card(card, str(p))
     if card["name"] != d.name:
         raise LexibenchError(f"invalid zoo card {p}: name {card['name']!r} is not its folder's {d.name!r}")

@@ -467,6 +467,15 @@ EXPECT = {
     "run_lexicon_out_and_run_id": "not both",
     "run_run_id_with_slash": "--run-id",
     "probe_unknown_backbone": "unknown backbone 'nope'",
+    # the line names the file, what it was read as and where it broke
+    "suite_not_utf8": "cannot read the suite: not UTF-8 text (byte 9)",
+    "suite_invalid_yaml": "invalid YAML in the suite: line 3, column 3:",
+    "suite_task_not_mapping": "tasks[0]: must be a mapping, got str",
+    "ablate_invalid_yaml": "invalid YAML in the ablation file: line 3",
+    "export_episodes_not_utf8": "line 1 is not a valid episode record (not UTF-8 text, byte 0)",
+    "zoo_validate_bad_yaml_card": "invalid YAML in the zoo card: line 3",
+    "train_codebook_config_not_utf8": "cannot read the config file: not UTF-8 text",
+    "dataset_segment_eval_overrides_not_utf8": "cannot read the override file: not UTF-8 text",
 }
 
 

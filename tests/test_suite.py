@@ -82,7 +82,7 @@ def test_invalid_yaml_is_one_line(tmp_path):
     p.write_text("name: [unclosed\n")
     with pytest.raises(SuiteError) as e:
         load_suite_file(p)
-    assert str(e.value).startswith(f"{p}: line") and "\n" not in str(e.value)
+    assert str(e.value).startswith(f"{p}: invalid YAML in the suite: line 2, column 1:") and "\n" not in str(e.value)
 
 
 def test_shipped_suites_are_valid():

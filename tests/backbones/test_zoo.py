@@ -101,7 +101,7 @@ def test_zoo_commands():
     assert _cli("zoo", "validate").returncode == 0
     (zoo.entry_dir("bridgevla-seen") / zoo.CARD).write_text("format: [")
     bad = _cli("zoo", "validate")
-    assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "unreadable zoo card" in bad.stderr
+    assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "invalid YAML in the zoo card" in bad.stderr
 
 
 def test_zoo_record_writes_the_measured_evaluation(td_env, tmp_path):

@@ -316,7 +316,7 @@ def test_override_file_roundtrip(tmp_path):
 
 
 @pytest.mark.parametrize("text, needle", [
-    ("- {task: a, env_seed: 1, boundaries: [3, 9]\n", "not valid YAML"),
+    ("- {task: a, env_seed: 1, boundaries: [3, 9]\n", "invalid YAML"),
     ("task: a\n", "expected a list"),
     ("- {task: a, env_seed: 1, boundaries: [3]}\n- {task: b, boundaries: [3]}\n", "entry 1: env_seed"),
     ("- {task: a, env_seed: 1, boundaries: [9, 3]}\n", "entry 0: boundaries must be strictly increasing"),

@@ -27,6 +27,7 @@ import yaml
 
 from lexibench import atomic
 from lexibench.errors import LexibenchError
+from lexibench.textfile import read_yaml
 
 #: Keys an entry may carry besides task / env_seed / boundaries (ignored when loading).
 INFO_KEYS = ("expected", "detected", "episode", "variation", "phases", "note")
@@ -54,18 +55,7 @@ def load_overrides(path: str | Path) -> dict[tuple[str, int], list[int]]:
     unreadable or malformed file.
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError as exc:
-        raise LexibenchError(f"{path}: cannot read override file (not UTF-8 text, byte {exc.start})") from None
-    except OSError as exc:
-        raise LexibenchError(f"{path}: cannot read override file ({exc.strerror or exc})") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}" if mark is not None else ""
-        raise LexibenchError(f"{path}: not valid YAML{where}") from None
+    data = read_yaml(path, "override file")
     if data is None:
         return {}
     if not isinstance(data, list):

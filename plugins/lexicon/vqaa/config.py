@@ -9,7 +9,6 @@ Loss weights, schedules and optimizer settings the paper does not state are our 
 from __future__ import annotations
 
 import dataclasses
-import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -144,25 +143,10 @@ class VQAAConfig:
     @classmethod
     def from_file(cls, path: str | Path) -> "VQAAConfig":
         """Read a YAML or JSON file of config fields (a ``variant`` key applies that variant first)."""
-        path = Path(path)
-        try:
-            text = path.read_text(encoding="utf-8")
-        except UnicodeDecodeError as exc:
-            raise LexibenchError(f"cannot read the config file {path}: not UTF-8 text (byte {exc.start})") from None
-        except OSError as exc:
-            raise LexibenchError(f"cannot read the config file {path}: {exc.strerror}") from None
-        try:
-            if path.suffix == ".json":
-                data = json.loads(text)
-            else:
-                import yaml
+        from lexibench.textfile import read_yaml
 
-                data = yaml.safe_load(text)
-        except Exception as exc:  # yaml/json parse errors: one line
-            mark = getattr(exc, "problem_mark", None)
-            where = f" (line {mark.line + 1})" if mark is not None else ""
-            problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-            raise LexibenchError(f"cannot parse the config file {path}{where}: {problem}") from None
+        path = Path(path)
+        data = read_yaml(path, "config file")
         if data is None:
             data = {}
         if not isinstance(data, dict):
