@@ -248,7 +248,7 @@ def _execute(suite_name, seeds, episodes, task_names, workers, executor_kind, ad
     # what is cheap to check goes before the plugins prepare the arms (that can build for hours)
     if out and run_id:
         raise LexibenchError("give either --out or --run-id, not both")
-    check_names(get_registry(), suite.simulator, arms)
+    check_names(get_registry(), suite.simulator, arms, {**suite.simulator_options, **sim_options})
     if out:
         check_run_dir(out)
     plan = _prepare_arms(arms, suite, profile, quiet or as_json)

@@ -6,7 +6,7 @@ import os
 import re
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 from . import thirdparty
 from .errors import LexibenchError
@@ -53,16 +53,18 @@ def lexicon_run_arms(backbone: str, planner: str | None, wrapper: str,
             arm_from_cli(backbone, True, planner, wrapper, dict(backbone_options))]
 
 
-def check_names(registry: Registry, simulator: str, arms: Sequence[ArmConfig]) -> None:
-    """One line for an unknown simulator, backbone, wrapper or planner name, before anything is
-    built (the CLI calls it before the plugins prepare the arms, which can take hours)."""
-    registry.get("simulator", simulator)
+def check_names(registry: Registry, simulator: str, arms: Sequence[ArmConfig],
+                simulator_options: Mapping[str, Any] | None = None) -> None:
+    """One line for an unknown simulator, backbone, wrapper or planner name, or for an option
+    its factory cannot take (:mod:`lexibench.options`), before anything is built (the CLI
+    calls it before the plugins prepare the arms, which can take hours)."""
+    registry.check_options("simulator", simulator, simulator_options or {})
     for arm in arms:
-        registry.get("backbone", arm.backbone)
+        registry.check_options("backbone", arm.backbone, arm.backbone_options)
         if arm.wrapper:
             registry.get("wrapper", arm.wrapper)
         if arm.planner:
-            registry.get("planner", arm.planner)
+            registry.check_options("planner", arm.planner, arm.planner_options)
 
 
 def check_run_dir(run_dir: str | Path) -> None:
@@ -134,7 +136,7 @@ def evaluate(config: RunConfig, run_dir: Path, workers: int = 1, show_progress: 
     """
     registry = registry or get_registry()
     # Resolve names before any process starts, so a typo fails in a second with one line.
-    check_names(registry, config.simulator, config.arms)
+    check_names(registry, config.simulator, config.arms, config.simulator_options)
     check_run_dir(run_dir)
     store = RunStore(run_dir)
     plan = config.plan()

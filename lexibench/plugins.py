@@ -12,13 +12,14 @@ import os
 import sys
 from dataclasses import dataclass, field
 from importlib import metadata
-from typing import Any, Callable
+from typing import Any, Callable, Mapping
 
 import pluggy
 
 from . import hookspecs
 from .errors import LexibenchError
 from .interfaces import Planner, Policy, Simulator, Wrapper
+from .options import check_options
 
 ENTRY_POINT_GROUP = "lexibench"
 ENV_VAR = "LEXIBENCH_PLUGINS"
@@ -110,6 +111,11 @@ class Registry:
         except KeyError:
             known = ", ".join(self.names(kind)) or "none"
             raise LexibenchError(f"unknown {kind} {name!r} (installed: {known})") from None
+
+    def check_options(self, kind: str, name: str, options: Mapping[str, Any]) -> None:
+        """One line when ``name`` is unknown or its factory cannot take ``options`` (see
+        :mod:`lexibench.options`); builds nothing."""
+        check_options(kind, name, self.get(kind, name).factory, options)
 
     def build(self, kind: str, name: str, **options: Any) -> Any:
         """Build ``name`` with ``options`` and check that it satisfies the kind's contract."""

@@ -30,7 +30,7 @@ def suite(td_env, tmp_path):
     (["run", "--suite", "tiny", "--backbone", "nope"], ["unknown backbone 'nope'", "oracle"]),
     (["run", "--suite", "nosuch", "--backbone", "oracle"], ["unknown suite 'nosuch'"]),
     (["run", "--suite", "tiny", "--backbone", "oracle", "--tasks", "zzz"], ["unknown task(s) ['zzz']"]),
-    (["run", "--suite", "tiny", "--backbone", "oracle", "--backbone-option", "wings=3"], ["rejected its options"]),
+    (["run", "--suite", "tiny", "--backbone", "oracle", "--backbone-option", "wings=3"], ["backbone 'oracle' has no option 'wings'"]),
     (["run", "--suite", "tiny", "--backbone", "oracle", "--planner", "p"], ["--planner is only used with --lexicon"]),
     (["run", "--suite", "tiny", "--backbone", "oracle", "--lexicon"], ["unknown wrapper 'lexiconvla'"]),
     (["table", "/nonexistent/run"], ["not a lexibench run directory"]),
@@ -111,9 +111,9 @@ def test_suites_list_and_show(suite):
 @pytest.mark.parametrize("workers", ["1", "2"])
 def test_a_worker_that_cannot_be_built_leaves_no_run_behind(suite, tmp_path, workers):
     out = tmp_path / "never"
-    r = lexibench("run", "--suite", "tiny", "--backbone", "oracle", "--backbone-option", "wings=3",
+    r = lexibench("run", "--suite", "tiny", "--backbone", "oracle", "--backbone-option", "noise=-1",
                   "--workers", workers, "--out", str(out), env=suite)
-    _one_line_error(r, "rejected its options ['wings']")
+    _one_line_error(r, "backbone 'oracle' could not be built: ValueError: noise must be >= 0")
     assert not out.exists()
 
 

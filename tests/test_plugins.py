@@ -1,6 +1,7 @@
 """Plugin discovery through real entry points, restriction, validation and the contracts."""
 
 import json
+import re
 import types
 
 import pytest
@@ -114,3 +115,39 @@ def test_the_built_in_plugins_report_their_dependencies_versions():
 
     env = environment_info(get_registry(refresh=True))
     assert env["torch"] and env["mani-skill"] and env["sapien"] and env["lexibench"]
+
+
+def test_a_lazy_factory_loads_on_use_and_shows_the_real_signature():
+    import inspect
+
+    from lexibench.options import check_options, lazy_factory
+
+    loaded = []
+
+    class Real:
+        def __init__(self, size: int = 3, name: str | None = None, ratio: float = 0.5, flag=False):
+            self.size, self.name, self.ratio, self.flag = size, name, ratio, flag
+
+    def load():
+        loaded.append(1)
+        return Real
+
+    f = lazy_factory(load, "a lazy thing")
+    assert not loaded and inspect.getdoc(f) == "a lazy thing"
+    assert list(inspect.signature(f).parameters) == ["size", "name", "ratio", "flag"] and loaded == [1]
+    assert f(size=4).size == 4 and loaded == [1]  # loaded once
+    check_options("backbone", "real", f, {"size": 2, "name": None, "ratio": 1, "flag": True})
+    for opts, fragment in [({"sise": 2}, "has no option 'sise' (its options: size, name, ratio, flag)"),
+                           ({"size": True}, "option size must be an integer, got bool True"),
+                           ({"name": 3}, "option name must be a string or null, got int 3"),
+                           ({"ratio": "half"}, "option ratio must be a number"),
+                           ({"flag": "yes"}, "option flag must be true or false")]:  # typed by its default
+        with pytest.raises(LexibenchError, match=re.escape(fragment)):
+            check_options("backbone", "real", f, opts)
+    # a factory that takes **options accepts any key; its typed parameters are still checked
+    def open_ended(size: int = 1, **rest):
+        return None
+
+    check_options("backbone", "open", open_ended, {"anything": 1})
+    with pytest.raises(LexibenchError, match="option size must be an integer"):
+        check_options("backbone", "open", open_ended, {"size": "big"})

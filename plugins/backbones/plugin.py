@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from lexibench.errors import LexibenchError
 from lexibench.hookspecs import hookimpl
+from lexibench.options import lazy_factory
 
 
 @hookimpl
@@ -23,14 +24,15 @@ def register_backbones(register):
 
 
 def _factory(name):
-    """A lazy factory: the policy module (and torch) load only when the backbone is built."""
+    """A lazy factory: the policy module (and torch) load only when the backbone is built; its
+    signature (what the run's option check reads) is the policy factory's."""
 
-    def factory(**options):
+    def load():
         from .policy import make_factory
 
-        return make_factory(name)(**options)
+        return make_factory(name)
 
-    return factory
+    return lazy_factory(load)
 
 
 @hookimpl

@@ -7,20 +7,24 @@ does not import mani_skill, sapien or torch.
 from __future__ import annotations
 
 from lexibench.hookspecs import hookimpl
+from lexibench.options import lazy_factory
 
 
-def make_simulator(**options):
-    """ManiSkill3 + SAPIEN scenes; keyframes executed by mplib (screw, then RRTConnect)."""
+def _simulator_class():
     from .simulator import ManiSkillSimulator
 
-    return ManiSkillSimulator(**options)
+    return ManiSkillSimulator
 
 
-def make_random_policy(**options):
-    """Uniform random keyframes in the workspace (the floor)."""
+def _random_policy_class():
     from .random_policy import RandomPolicy
 
-    return RandomPolicy(**options)
+    return RandomPolicy
+
+
+make_simulator = lazy_factory(_simulator_class,
+                              "ManiSkill3 + SAPIEN scenes; keyframes executed by mplib (screw, then RRTConnect).")
+make_random_policy = lazy_factory(_random_policy_class, "Uniform random keyframes in the workspace (the floor).")
 
 
 @hookimpl

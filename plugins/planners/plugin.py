@@ -6,6 +6,7 @@ Factories import their modules when called.
 from __future__ import annotations
 
 from lexibench.hookspecs import hookimpl
+from lexibench.options import lazy_factory
 
 
 @hookimpl
@@ -17,19 +18,11 @@ def register_planners(register):
     register("openai", _openai, "PLAN and MONITOR through an OpenAI-compatible chat-completions endpoint")
 
 
-def _reference(**options):
-    from .reference import ReferencePlanner
-
-    return ReferencePlanner(**options)
-
-
-def _privileged(**options):
-    from .privileged import PrivilegedPlanner
-
-    return PrivilegedPlanner(**options)
+def _planner_class(module: str, name: str):
+    """A lazy factory of planner class ``name`` in this package's ``module``."""
+    return lazy_factory(lambda: getattr(__import__(f"{__package__}.{module}", fromlist=[name]), name))
 
 
-def _openai(**options):
-    from .openai_planner import OpenAIPlanner
-
-    return OpenAIPlanner(**options)
+_reference = _planner_class("reference", "ReferencePlanner")
+_privileged = _planner_class("privileged", "PrivilegedPlanner")
+_openai = _planner_class("openai_planner", "OpenAIPlanner")
