@@ -5,11 +5,19 @@ Each task's scripted expert runs through the suite's simulator (the same
 policy's keyframes go through). Only successful episodes are kept; further env seeds are
 tried until ``--per-task`` successes or the attempt cap.
 
-Files, in ManiSkill's trajectory style (one pair per task, named after the suite's task):
+Files, in ManiSkill's trajectory format (one pair per task, named after the suite's task),
+so ManiSkill's tools read them (``python -m lexibench_plugins.maniskill.replay`` runs
+``mani_skill.trajectory.replay_trajectory`` with lexibench's tasks registered):
 
 ``<task>.h5``
     ``traj_0``, ``traj_1``, ... groups, one per kept demo, each holding
 
+    - ManiSkill's fields (:mod:`.env_trajectory`): ``actions`` (T, 8) float32, the
+      ``pd_joint_pos`` action of every control step (7 arm joint targets, the gripper
+      command); ``terminated`` / ``truncated`` / ``success`` (T,); ``env_states/actors/<name>``
+      and ``env_states/articulations/<name>`` (T+1, dim), the env state at reset and after
+      each step; ``obs``, empty (the env's ``obs_mode`` is ``none``: a replay with
+      ``-o rgbd`` or ``-o pointcloud`` renders per-step observations)
     - ``state/<field>``: the dense robot state after every physics step, concatenated
       over keyframes ((T, dim) float32; fields as in ``state.STATE_FIELDS``)
     - ``keyframe_ends`` (K,): index of each keyframe's last frame in the dense arrays
@@ -17,18 +25,21 @@ Files, in ManiSkill's trajectory style (one pair per task, named after the suite
       expert keyframe is one atomic-action phase spanning its frames)
     - ``phases`` / ``objects`` / ``statuses`` (K,) strings: atomic-action label, the
       object it acts on, the execution status
-    - ``actions/{position, quaternion, gripper_open, ignore_collisions}`` (K, ...)
-    - ``obs/<camera>/{rgb, depth, segmentation, intrinsic, extrinsic}`` (K+1, ...): the
-      observation at reset and after each keyframe (what a keyframe policy sees)
+    - ``keyframe_actions/{position, quaternion, gripper_open, ignore_collisions}`` (K, ...)
+    - ``keyframe_obs/<camera>/{rgb, depth, segmentation, intrinsic, extrinsic}`` (K+1, ...):
+      the observation at reset and after each keyframe (what a keyframe policy sees)
     - ``proprio/<field>`` (K+1, ...): the proprioception of those observations
     - attributes: task, sim_task, env_seed, instruction, variation, success
 
 ``<task>.json``
-    ``env_info`` (env id, kwargs) and ``episodes``: one entry per kept demo (episode_id,
-    the ``traj_<i>`` group, env seed, instruction, variation, success, elapsed steps,
-    keyframes), plus the attempt and success counts of the collection.
+    ``env_info`` (``env_id``, the ``env_kwargs`` a replay builds the env with,
+    ``max_episode_steps``) and ``episodes``: one entry per kept demo (ManiSkill's
+    ``episode_id``, ``episode_seed``, ``reset_kwargs``, ``control_mode``, ``elapsed_steps``;
+    the ``traj_<i>`` group, env seed, instruction, variation, success, keyframes), plus the
+    attempt and success counts of the collection.
 
-:func:`load_demos` reads them back.
+:func:`load_demos` reads them back (files written before the ManiSkill fields, with
+``actions/`` and ``obs/`` holding the keyframe data, too).
 """
 
 from __future__ import annotations
@@ -43,6 +54,8 @@ from pathlib import Path
 from typing import Any, Iterable, Sequence
 
 import numpy as np
+
+from .env_trajectory import REPLAY_ENV_KWARGS, episode_entry, read_group, write_group
 
 #: Per-camera arrays kept from each keyframe observation (camera parameters included, so a
 #: fused point cloud can be rebuilt with ``observations.fused_point_cloud``).
@@ -71,6 +84,9 @@ class Demo:
     observations: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
     #: proprioception at reset and after each keyframe ((K+1, ...) per field), as policies see it
     proprio: dict[str, np.ndarray] = field(default_factory=dict)
+    #: the episode in ManiSkill's trajectory format (per control step: ``actions``,
+    #: ``terminated``, ``truncated``, ``success``; ``env_states``), see :mod:`.env_trajectory`
+    env_trajectory: dict[str, Any] | None = None
 
     @property
     def num_steps(self) -> int:
@@ -144,6 +160,7 @@ def demo_from_episode(ep: Any, task: Any, variation: int) -> Demo:
         variation=int(variation), success=bool(ep.success), state=state, keyframe_ends=ends,
         phases=[kf.phase for kf in ep.keyframes], objects=[kf.object for kf in ep.keyframes],
         statuses=ep.statuses, actions=actions, observations=observations, proprio=proprio,
+        env_trajectory=getattr(ep, "env_trajectory", None),
     )
 
 
@@ -173,10 +190,10 @@ def write_demos(h5_path: str | Path, demos: Sequence[Demo], env_info: dict[str, 
             g.create_dataset("phase_ends", data=d.phase_ends)
             for name in ("phases", "objects", "statuses"):
                 g.create_dataset(name, data=np.array(getattr(d, name), dtype=object), dtype=str_dt)
-            ag = g.create_group("actions")
+            ag = g.create_group("keyframe_actions")
             for name, arr in d.actions.items():
                 ag.create_dataset(name, data=np.asarray(arr))
-            og = g.create_group("obs")
+            og = g.create_group("keyframe_obs")
             for cam, kinds in d.observations.items():
                 cg = og.create_group(cam)
                 for kind, arr in kinds.items():
@@ -184,9 +201,15 @@ def write_demos(h5_path: str | Path, demos: Sequence[Demo], env_info: dict[str, 
             pg = g.create_group("proprio")
             for name, arr in d.proprio.items():
                 pg.create_dataset(name, data=np.asarray(arr))
+            if d.env_trajectory is not None:
+                if len(d.env_trajectory["actions"]) != d.num_steps:
+                    raise ValueError(f"demo {i}: {len(d.env_trajectory['actions'])} env actions for "
+                                     f"{d.num_steps} recorded steps")
+                write_group(g, d.env_trajectory)
+                g.create_group("obs")  # obs_mode "none": ManiSkill's dataset loads an empty dict
             episodes.append({
                 "episode_id": i, "traj": f"traj_{i}", "task": d.task, "sim_task": d.sim_task,
-                "episode_seed": int(d.env_seed), "env_seed": int(d.env_seed), "instruction": d.instruction,
+                **episode_entry(d.env_seed), "env_seed": int(d.env_seed), "instruction": d.instruction,
                 "variation": int(d.variation), "success": bool(d.success), "elapsed_steps": d.num_steps,
                 "num_keyframes": int(len(d.keyframe_ends)), "phases": list(d.phases),
             })
@@ -219,15 +242,20 @@ def load_demos(path: str | Path) -> list[Demo]:
         for name in names:
             g = f[name]
             a = g.attrs
+            # keyframe data: keyframe_actions/ and keyframe_obs/ (before the ManiSkill fields, a
+            # demo file kept them in actions/ and obs/, names ManiSkill uses for its own)
+            acts = g["keyframe_actions"] if "keyframe_actions" in g else g["actions"]
+            views = g["keyframe_obs"] if "keyframe_obs" in g else g["obs"]
             demos.append(Demo(
                 task=str(a["task"]), sim_task=str(a["sim_task"]), env_seed=int(a["env_seed"]),
                 instruction=str(a["instruction"]), variation=int(a["variation"]), success=bool(a["success"]),
                 state={k: g["state"][k][()] for k in g["state"]},
                 keyframe_ends=g["keyframe_ends"][()],
                 phases=_str_list(g["phases"]), objects=_str_list(g["objects"]), statuses=_str_list(g["statuses"]),
-                actions={k: g["actions"][k][()] for k in g["actions"]},
-                observations={cam: {kind: g["obs"][cam][kind][()] for kind in g["obs"][cam]} for cam in g["obs"]},
+                actions={k: acts[k][()] for k in acts},
+                observations={cam: {kind: views[cam][kind][()] for kind in views[cam]} for cam in views},
                 proprio={k: g["proprio"][k][()] for k in g["proprio"]} if "proprio" in g else {},
+                env_trajectory=read_group(g),
             ))
     return demos
 
@@ -331,8 +359,8 @@ def collect_task(sim: Any, suite_name: str, task: Any, per_task: int, out_dir: P
 
     ms = get_task(task.sim_task)
     path = write_demos(out_dir / f"{task.name}.h5", demos,
-                       env_info={"env_id": ms.env_id, "env_kwargs": {"control_mode": "pd_joint_pos",
-                                                                     "robot_uids": "panda", **ms.make_kwargs}},
+                       env_info={"env_id": ms.env_id, "env_kwargs": {**REPLAY_ENV_KWARGS, **ms.make_kwargs},
+                                 "max_episode_steps": max((d.num_steps for d in demos), default=0)},
                        extra={"suite": suite_name, "task": task.name, "sim_task": task.sim_task,
                               "requested": per_task, "attempts": res.attempts, "successes": res.successes,
                               "expert_success_rate": res.success_rate, "failures": res.failures})
@@ -347,7 +375,10 @@ def _collect_worker(args: tuple) -> list[TaskCollection]:
     from lexibench.suite import resolve_suite
 
     suite = resolve_suite(suite_path)
-    sim = get_registry().build("simulator", suite.simulator, **{**suite.simulator_options, **(sim_options or {})})
+    options = {**suite.simulator_options, **(sim_options or {})}
+    if suite.simulator == "maniskill":  # the files hold the episodes in ManiSkill's format too
+        options["record_env_trajectory"] = True
+    sim = get_registry().build("simulator", suite.simulator, **options)
     out = []
     try:
         for name in task_names:

@@ -79,8 +79,10 @@ class KeyframeExecutor:
     """Plans and executes keyframes on one ManiSkill env (Panda, ``pd_joint_pos``)."""
 
     def __init__(self, env: Any, max_steps_per_keyframe: int = 300, record_state: bool = True,
-                 rrt_planning_time: float = 1.0):
+                 rrt_planning_time: float = 1.0, record_env_trajectory: bool = False):
         from mani_skill.examples.motionplanning.panda.motionplanner import PandaArmMotionPlanningSolver
+
+        from .env_trajectory import EnvTrajectory
 
         if env.control_mode != "pd_joint_pos":
             raise ValueError(f"keyframe execution needs control_mode='pd_joint_pos', got {env.control_mode!r}")
@@ -90,6 +92,8 @@ class KeyframeExecutor:
         self.max_steps = int(max_steps_per_keyframe)
         self.record_state = bool(record_state)
         self.rrt_planning_time = float(rrt_planning_time)
+        #: the episode in ManiSkill's trajectory terms (env actions and states), when asked for
+        self.env_trajectory = EnvTrajectory(env) if record_env_trajectory else None
         # The solver only builds the planner here (vis/print off); we drive the env ourselves.
         self.solver = PandaArmMotionPlanningSolver(
             env, debug=False, vis=False, base_pose=env.agent.robot.pose,
@@ -122,6 +126,8 @@ class KeyframeExecutor:
         # Panda fingers are at 0.04 m when open; anything wider than half-way counts as open.
         self.gripper = OPEN if float(np.mean(fingers)) > 0.02 else CLOSED
         self.recorder.clear()
+        if self.env_trajectory is not None:
+            self.env_trajectory.start()
         # PhysX reports contacts as of the last physics step, which after a reset belongs to
         # the previous episode: until this episode steps, nothing counts as touching the
         # gripper (every task starts with the gripper open and clear), so an episode's
@@ -265,7 +271,10 @@ class KeyframeExecutor:
 
     # -- execution ----------------------------------------------------------------
     def _step(self, arm_qpos: np.ndarray) -> None:
-        self.env.step(np.hstack([arm_qpos, self.gripper]))
+        action = np.hstack([arm_qpos, self.gripper])
+        returned = self.env.step(action)
+        if self.env_trajectory is not None:
+            self.env_trajectory.record(action, returned)
         self._contacts_current = True
         if self.record_state:
             self.recorder.record(gripper_closed=self.gripper == CLOSED)

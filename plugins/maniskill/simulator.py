@@ -95,6 +95,10 @@ class ManiSkillSimulator(Simulator):
     - ``video_every`` (default 8): a recorded episode gets one frame every this many
       physics (control) steps while a keyframe executes (0.4 s of simulated time at
       ManiSkill's 20 Hz control), plus one after every keyframe.
+    - ``record_env_trajectory`` (default False): keep the episode as ManiSkill's trajectory
+      format holds it (every control step's ``pd_joint_pos`` action, the env state before and
+      after each step, success; :meth:`env_trajectory`). Demo collection turns it on, so
+      ManiSkill's ``replay_trajectory`` replays the demo files. One env only (``num_envs`` 1).
 
     Privileged access for scripted experts: :attr:`env` (the unwrapped ManiSkill
     ``BaseEnv``), :attr:`ms_task` (the current ``MSTask``), :attr:`planner` (the mplib
@@ -109,7 +113,7 @@ class ManiSkillSimulator(Simulator):
                  record_state: bool = True, point_cloud: bool = True,
                  camera_poses: Mapping[str, Mapping[str, Any]] | None = None,
                  rrt_planning_time: float = 1.0, video_size: Sequence[int] = (384, 288), video_every: int = 8,
-                 num_envs: int = 1, fresh_scene: bool = True):
+                 num_envs: int = 1, fresh_scene: bool = True, record_env_trajectory: bool = False):
         try:
             self.cameras = validate_camera_names(cameras)
         except ValueError as exc:
@@ -125,6 +129,9 @@ class ManiSkillSimulator(Simulator):
             raise LexibenchError("maniskill simulator: workspace_bounds must be [[xmin, ymin, zmin], [xmax, ymax, zmax]]")
         self.workspace_bounds = bounds
         self.record_state = bool(record_state)
+        self.record_env_trajectory = bool(record_env_trajectory)
+        if self.record_env_trajectory and self.num_envs > 1:
+            raise LexibenchError("maniskill simulator: record_env_trajectory records one env; use num_envs=1")
         self.compute_point_cloud = bool(point_cloud)
         self.camera_poses = {k: dict(v) for k, v in (camera_poses or {}).items()}
         try:
@@ -237,8 +244,9 @@ class ManiSkillSimulator(Simulator):
         executor_cls: Any = KeyframeExecutor
         if num_envs > 1:
             from .batched import BatchedKeyframeExecutor as executor_cls
+        extra = {"record_env_trajectory": True} if self.record_env_trajectory and num_envs == 1 else {}
         executor = executor_cls(env, max_steps_per_keyframe=self.max_steps_per_keyframe,
-                                record_state=self.record_state, rrt_planning_time=self.rrt_planning_time)
+                                record_state=self.record_state, rrt_planning_time=self.rrt_planning_time, **extra)
         return _CachedEnv(env, executor)
 
     def reset(self, task: TaskSpec, env_seed: int, instruction: str) -> Observation:
@@ -483,6 +491,12 @@ class ManiSkillSimulator(Simulator):
     def planner(self) -> Any:
         """The current env's mplib ``Planner`` (base pose set to the robot's)."""
         return self.executor.planner
+
+    def env_trajectory(self) -> dict[str, Any] | None:
+        """The current episode in ManiSkill's trajectory terms (see :mod:`.env_trajectory`),
+        with ``record_env_trajectory``; None without it."""
+        log = getattr(self.executor, "env_trajectory", None)
+        return log.arrays() if log is not None else None
 
     @property
     def keyframe_index(self) -> int:

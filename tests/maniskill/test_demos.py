@@ -28,8 +28,17 @@ def _demo(seed: int, k: int = 3, t: int = 30) -> Demo:
     )
 
 
+def _env_trajectory(t: int, seed: int = 0) -> dict:
+    rng = np.random.default_rng(seed)
+    return {"actions": rng.normal(size=(t, 8)).astype(np.float32), "terminated": np.arange(t) == t - 1,
+            "truncated": np.zeros(t, bool), "success": np.arange(t) == t - 1,
+            "env_states": {"actors": {"cube": rng.normal(size=(t + 1, 13)).astype(np.float32)},
+                           "articulations": {"panda": rng.normal(size=(t + 1, 31)).astype(np.float32)}}}
+
+
 def test_demo_files_round_trip(tmp_path):
     demos = [_demo(1), _demo(2)]
+    demos[1].env_trajectory = _env_trajectory(30)
     path = write_demos(tmp_path / "pick_cube.h5", demos, env_info={"env_id": "LexiPickCube-v1"})
     for source in (path, path.with_suffix(".json"), tmp_path):
         back = load_demos(source)
@@ -45,6 +54,13 @@ def test_demo_files_round_trip(tmp_path):
             for k in a.actions:
                 np.testing.assert_array_equal(a.actions[k], b.actions[k])
             np.testing.assert_array_equal(a.observations["front"]["rgb"], b.observations["front"]["rgb"])
+        assert back[0].env_trajectory is None
+        t, u = demos[1].env_trajectory, back[1].env_trajectory
+        for k in ("actions", "terminated", "truncated", "success"):
+            np.testing.assert_array_equal(t[k], u[k])
+        np.testing.assert_array_equal(t["env_states"]["actors"]["cube"], u["env_states"]["actors"]["cube"])
+        np.testing.assert_array_equal(t["env_states"]["articulations"]["panda"],
+                                      u["env_states"]["articulations"]["panda"])
     side = json.loads(path.with_suffix(".json").read_text())
     assert side["env_info"]["env_id"] == "LexiPickCube-v1"
     assert [e["traj"] for e in side["episodes"]] == ["traj_0", "traj_1"]
@@ -115,3 +131,46 @@ def test_collect_writes_real_demos(tmp_path):
         assert d.instruction in ("pick up the red cube", "lift the red cube")
         assert e["env_seed"] == d.env_seed
         assert e["elapsed_steps"] == d.num_steps
+        # ManiSkill's trajectory fields: one pd_joint_pos action per control step, states around them
+        t = d.env_trajectory
+        assert t["actions"].shape == (d.num_steps, 8) and t["success"].shape == (d.num_steps,)
+        assert t["success"][-1] and not t["truncated"].any()
+        states = t["env_states"]["articulations"]
+        assert all(len(v) == d.num_steps + 1 for v in states.values())
+        assert e["reset_kwargs"] == {"seed": d.env_seed, "options": {"reconfigure": True}}
+        assert e["control_mode"] == "pd_joint_pos"
+    _maniskill_tools_read(out / "pick_cube.h5", demos)
+
+
+def _maniskill_tools_read(path, demos):
+    """ManiSkill's own replay reproduces every demo's success from its actions alone, and its
+    trajectory dataset loads the file."""
+    import subprocess
+    import sys
+
+    for extra in ([], ["--use-env-states"]):
+        r = subprocess.run([sys.executable, "-m", "lexibench_plugins.maniskill.replay", "--traj-path", str(path),
+                            *extra], capture_output=True, text=True, timeout=600)
+        assert r.returncode == 0, r.stderr[-3000:]
+        n = len(demos)
+        assert f"Replayed {n} episodes, {n}/{n}=100.00% demos saved" in r.stdout, (r.stdout, r.stderr[-3000:])
+    import lexibench_plugins.maniskill.replay  # noqa: F401  (registers the tasks for gym.make)
+    from mani_skill.trajectory.dataset import ManiSkillTrajectoryDataset
+
+    data = ManiSkillTrajectoryDataset(str(path))
+    assert len(data) == sum(d.num_steps for d in demos)
+    np.testing.assert_array_equal(data[0]["action"], demos[0].env_trajectory["actions"][0])
+
+
+def test_demo_files_written_before_the_maniskill_fields_still_load(tmp_path):
+    """Older files kept the keyframe data in actions/ and obs/ (names ManiSkill now has)."""
+    import h5py
+
+    path = write_demos(tmp_path / "pick_cube.h5", [_demo(1)])
+    with h5py.File(path, "a") as f:
+        f.move("traj_0/keyframe_actions", "traj_0/actions")
+        f.move("traj_0/keyframe_obs", "traj_0/obs")
+    (back,) = load_demos(path)
+    np.testing.assert_array_equal(back.actions["position"], _demo(1).actions["position"])
+    np.testing.assert_array_equal(back.observations["front"]["rgb"], _demo(1).observations["front"]["rgb"])
+    assert back.env_trajectory is None

@@ -30,6 +30,9 @@ class ExpertEpisode:
     observations: list[Observation] = field(default_factory=list)
     success: bool = False
     error: str | None = None
+    #: the episode in ManiSkill's trajectory terms, when the simulator records it
+    #: (``record_env_trajectory``; see :mod:`..env_trajectory`)
+    env_trajectory: dict[str, Any] | None = None
 
     @property
     def sim_steps(self) -> int:
@@ -84,6 +87,8 @@ def run_expert_episode(sim: Any, task: TaskSpec, env_seed: int, instruction: str
     except Exception as exc:  # an expert bug on one seed must not end a collection run
         ep.error = f"{type(exc).__name__}: {exc}"
     ep.success = bool(ep.results and ep.results[-1].success)
+    if hasattr(sim, "env_trajectory"):
+        ep.env_trajectory = sim.env_trajectory()
     return ep
 
 
