@@ -254,12 +254,16 @@ def test_each_lexicon_arm_is_compared_with_the_base_of_its_own_run():
     assert default_pairs(results) == [("base [seen-run]", "lexicon [unseen-run]")]
 
 
-@pytest.mark.parametrize("workers", ["1", "2"])
+@pytest.mark.parametrize("workers", ["1", "2", "ray"])
 def test_third_party_log_output_goes_to_the_run_log_not_the_terminal(td_env, tmp_path, workers):
+    executor = []
+    if workers == "ray":  # Ray actors capture the same way (the log's path reaches them in runtime_env)
+        pytest.importorskip("ray")
+        workers, executor = "2", ["--executor", "ray"]
     write_suite(tmp_path / "suites", episodes=2, seeds=(0,))
     out = tmp_path / "run"
     r = lexibench("run", "--suite", "tiny", "--backbone", "oracle", "--sim-option", "noisy=true", "--workers", workers,
-                  "--out", str(out), "--quiet", env=td_env)
+                  *executor, "--out", str(out), "--quiet", env=td_env)
     assert r.returncode == 0, r.stderr
     assert "planted" not in r.stdout + r.stderr
     log = (out / "third_party.log").read_text().splitlines()
@@ -267,6 +271,7 @@ def test_third_party_log_output_goes_to_the_run_log_not_the_terminal(td_env, tmp
     assert any("planted python warning" in line for line in log)
     summary = [line for line in r.stderr.splitlines() if "third-party log line(s)" in line]
     assert len(summary) == 1 and str(len(log)) in summary[0], r.stderr
+    assert [line for line in (r.stdout + r.stderr).splitlines() if line.strip()] == summary, r.stdout + r.stderr
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["third_party_log"] == {"file": "third_party.log", "lines": len(log)}
     # each keyframe's record names the lines its execution logged (one logger line, one warning)
