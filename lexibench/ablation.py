@@ -14,8 +14,9 @@ An ablation file (YAML)::
       - name: bridgevla
         lexicon: false
 
-Each arm takes the keys of :class:`lexibench.protocol.ArmConfig`; ``wrapper`` defaults to
-``lexiconvla`` for arms with ``lexicon: true``.
+Each arm takes the keys of :class:`lexibench.protocol.ArmConfig`; ``lexicon: true`` is
+short for the default wrapper (``wrapper: lexiconvla``, the lexicon plugin's LexiconVLA),
+and a wrapped arm's ``planner`` defaults to the file's.
 """
 
 from __future__ import annotations
@@ -77,12 +78,14 @@ def parse_ablation(data: Any, source: str, default_backbone: str | None = None,
         arm_backbone = a.get("backbone", backbone)
         if not arm_backbone:
             fail(f"{where}.backbone", "no backbone for this arm (set it here, at the top, or with --backbone)")
-        lexicon = a.get("lexicon", False)
+        if a.get("lexicon") is False and "wrapper" in a:
+            fail(f"{where}.lexicon", f"is false, but the arm names wrapper {a['wrapper']!r}")
+        wrapper = a.get("wrapper", default_wrapper if a.get("lexicon") else None)
         arms.append(ArmConfig(
             name=a["name"], backbone=arm_backbone, backbone_options=a.get("backbone_options", {}),
-            lexicon=lexicon, wrapper=a.get("wrapper", default_wrapper if lexicon else None),
+            wrapper=wrapper,
             wrapper_options=a.get("wrapper_options", {}),
-            planner=a.get("planner", data.get("planner") if lexicon else None),
+            planner=a.get("planner", data.get("planner") if wrapper else None),
             planner_options=a.get("planner_options", {}),
         ))
     names = [a.name for a in arms]

@@ -260,7 +260,7 @@ def _execute(suite_name, seeds, episodes, task_names, workers, executor_kind, ad
         simulator=suite.simulator, simulator_options={**suite.simulator_options, **sim_options}, tasks=task_names,
     )
     explicit = bool(out or run_id)
-    run_dir = Path(out) if out else results_root() / (run_id or default_run_id(config))
+    run_dir = Path(out) if out else results_root() / (run_id or default_run_id(config, results_root()))
     if (run_dir / "manifest.json").exists() and not (resume or explicit):
         raise LexibenchError(f"{run_dir} already holds this run; add --resume to complete it, "
                              "or --run-id/--out for a new one")

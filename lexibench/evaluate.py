@@ -31,17 +31,21 @@ def slug(text: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "-", text).strip("-").lower() or "run"
 
 
-def default_run_id(config: RunConfig) -> str:
-    """``<suite>-<arms>-<digest8>``: the same command maps to the same directory."""
+def default_run_id(config: RunConfig, root: Path | None = None) -> str:
+    """``<suite>-<arms>-<digest8>``: the same command maps to the same directory (under
+    ``root``, one named after the legacy digest when only that one exists)."""
     arms = "+".join(slug(a.name) for a in config.arms) if len(config.arms) <= 2 else f"{len(config.arms)}arms"
-    return f"{slug(config.suite.name)}-{arms}-{config.digest()[:8]}"
+    current, legacy = (f"{slug(config.suite.name)}-{arms}-{d[:8]}" for d in (config.digest(), config.legacy_digest()))
+    if root is not None and not (root / current).exists() and (root / legacy / "manifest.json").exists():
+        return legacy
+    return current
 
 
 def arm_from_cli(backbone: str, lexicon: bool, planner: str | None, wrapper: str,
                  backbone_options: dict[str, Any]) -> ArmConfig:
     """The single arm of ``lexibench run``, named as the paper names its rows."""
     name = f"LexiconVLA ({backbone})" if lexicon else backbone
-    return ArmConfig(name=name, backbone=backbone, backbone_options=backbone_options, lexicon=lexicon,
+    return ArmConfig(name=name, backbone=backbone, backbone_options=backbone_options,
                      wrapper=wrapper if lexicon else None, planner=planner if lexicon else None)
 
 
@@ -141,7 +145,7 @@ def evaluate(config: RunConfig, run_dir: Path, workers: int = 1, show_progress: 
     store = RunStore(run_dir)
     plan = config.plan()
     planned = len(plan) * len(config.arms)
-    done = store.existing_records(config.to_dict(), config.digest())
+    done = store.existing_records(config.to_dict(), config.digest(), (config.legacy_digest(),))
     # an episode lost to a dead worker is an infrastructure failure, not a policy's: it runs again
     finished = [(r["arm"], r["key"]) for r in done if r.get("reason") not in RERUN_REASONS]
     items = mark_items(config, pending_items(config, finished), recording)
@@ -169,7 +173,7 @@ def _evaluate(config, store, plan, planned, items, executor, run_dir, show_progr
             executor.start(config, len(items))  # builds everything before anything is written
         done = store.open(config.to_dict(), config.digest(), planned, {
             "environment": environment_info(registry), "plugins": plugin_provenance(registry), **execution,
-        }, rerun_reasons=RERUN_REASONS)
+        }, rerun_reasons=RERUN_REASONS, also=(config.legacy_digest(),))
         planned_per_task: dict[str, int] = {}
         for k in plan:
             planned_per_task[k.task] = planned_per_task.get(k.task, 0) + len(config.arms)

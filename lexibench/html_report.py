@@ -187,14 +187,14 @@ def _ablation_section(tables: Tables) -> str:
         arm_cfg = {a["name"]: a for a in manifest["config"]["arms"]}
         order = tables.group_order()
         ref = methods[0]
-        header = ["Arm", "Backbone", "Lexicon", "Planner", "Wrapper options"] + [GROUP_TITLES[g] for g in order] + [
+        header = ["Arm", "Backbone", "Wrapper", "Planner", "Wrapper options"] + [GROUP_TITLES[g] for g in order] + [
             f"Overall gain vs {ref.label}", "McNemar p"]
         body = []
         for m in methods:
             a = arm_cfg.get(m.arm, {})
             g = tables.groups[tables.groups.method == m.label].set_index("group")
             cells = [_cell(m.label, sort=m.label, cls="name"), _cell(a.get("backbone") or "-"),
-                     _cell("yes" if a.get("lexicon") else "no"), _cell(a.get("planner") or "-"),
+                     _cell(a.get("wrapper") or "-"), _cell(a.get("planner") or "-"),
                      _cell(json.dumps(a.get("wrapper_options") or {}, sort_keys=True), sort="")]
             cells += [_cell(fmt_ms(g.loc[k, "mean"], g.loc[k, "std"]) if k in g.index else "-") for k in order]
             if m is ref:

@@ -49,7 +49,7 @@ def variation_index(env_seed: int, n_instructions: int) -> int:
 
 @dataclass
 class ArmConfig:
-    """One evaluated method: a backbone, optionally wrapped (LexiconVLA) with a planner.
+    """One evaluated method: a backbone, optionally wrapped by a wrapper plugin (with a planner).
 
     An ablation is a list of named arms evaluated over one plan.
     """
@@ -57,7 +57,6 @@ class ArmConfig:
     name: str
     backbone: str
     backbone_options: dict[str, Any] = field(default_factory=dict)
-    lexicon: bool = False
     wrapper: str | None = None
     wrapper_options: dict[str, Any] = field(default_factory=dict)
     planner: str | None = None
@@ -68,6 +67,11 @@ class ArmConfig:
         from .redact import redact
 
         return redact(asdict(self))
+
+    @property
+    def wrapped(self) -> bool:
+        """Whether a wrapper plugin wraps the backbone (a LexiconVLA arm, with the lexicon plugin)."""
+        return self.wrapper is not None
 
 
 @dataclass
@@ -120,8 +124,15 @@ class RunConfig:
 
     def digest(self) -> str:
         """SHA-256 of the configuration: a resumed run must match it exactly."""
-        blob = json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":"), default=str)
-        return hashlib.sha256(blob.encode()).hexdigest()
+        return _sha256(self.to_dict())
+
+    def legacy_digest(self) -> str:
+        """The digest this configuration had while each arm also stored a ``lexicon`` flag (true
+        exactly when the arm is wrapped): a run begun then resumes under it."""
+        config = self.to_dict()
+        for arm in config["arms"]:
+            arm["lexicon"] = arm.get("wrapper") is not None
+        return _sha256(config)
 
     def plan(self) -> list[EpisodeKey]:
         """Every episode key, in a stable order."""
@@ -130,6 +141,11 @@ class RunConfig:
     def env_seed(self, key: EpisodeKey) -> int:
         """The derived environment seed of ``key``."""
         return derive_env_seed(self.suite.name, key.task, key.seed, key.episode)
+
+
+def _sha256(config: dict[str, Any]) -> str:
+    blob = json.dumps(config, sort_keys=True, separators=(",", ":"), default=str)
+    return hashlib.sha256(blob.encode()).hexdigest()
 
 
 @dataclass(frozen=True)

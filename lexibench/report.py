@@ -39,7 +39,7 @@ class Method:
     arm: str
     run: str
     backbone: str | None
-    lexicon: bool
+    wrapped: bool  # a wrapper plugin wraps its backbone (a LexiconVLA arm)
     planned: int
 
 
@@ -68,6 +68,12 @@ class Results:
 _COLUMNS = ["method", "task", "split", "seed", "episode", "env_seed", "success", "reason"]
 
 
+def _wrapped(arm: dict[str, Any]) -> bool:
+    """Whether a manifest's arm is wrapped (manifests written before arms dropped their
+    ``lexicon`` flag say so with it, too)."""
+    return bool(arm.get("wrapper") or arm.get("lexicon"))
+
+
 def load_results(run_dirs: Iterable[str]) -> Results:
     """Load run directories; arms with the same name in two runs get the run id appended."""
     rows: list[dict[str, Any]] = []
@@ -92,7 +98,7 @@ def load_results(run_dirs: Iterable[str]) -> Results:
             label = arm["name"] if arm_counts[arm["name"]] == 1 else f"{arm['name']} [{run_id}]"
             labels[arm["name"]] = label
             arm_pos[arm["name"]] = len(methods)
-            methods.append(Method(label, arm["name"], run_id, arm.get("backbone"), bool(arm.get("lexicon")), n_keys))
+            methods.append(Method(label, arm["name"], run_id, arm.get("backbone"), _wrapped(arm), n_keys))
         kept = []
         for r in records:
             seed, episode = int(r["seed"]), int(r["episode"])
@@ -187,7 +193,7 @@ def paired_comparison(df: pd.DataFrame, base: str, other: str, rng_seed: int = 0
 
 def default_pairs(results: Results, baseline: str | None = None) -> list[tuple[str, str]]:
     """Which methods to compare: everything against ``baseline`` if given, else each
-    lexicon arm against the arm of the same backbone without it, from the same run when that
+    wrapped (LexiconVLA) arm against the arm of the same backbone without it, from the same run when that
     run has one (runs over other tasks share no episodes with it)."""
     labels = [m.label for m in results.methods]
     if baseline is not None:
@@ -195,9 +201,9 @@ def default_pairs(results: Results, baseline: str | None = None) -> list[tuple[s
         return [(baseline, m) for m in labels if m != baseline]
     pairs = []
     for m in results.methods:
-        if not m.lexicon:
+        if not m.wrapped:
             continue
-        bases = [o for o in results.methods if not o.lexicon and o.backbone == m.backbone]
+        bases = [o for o in results.methods if not o.wrapped and o.backbone == m.backbone]
         bases.sort(key=lambda o: o.run != m.run)  # stable: the same run's base first
         if bases:
             pairs.append((bases[0].label, m.label))

@@ -164,15 +164,17 @@ class RunStore:
         """Whether the directory already holds a run."""
         return self.manifest_path.exists()
 
-    def existing_records(self, config: dict[str, Any], digest: str) -> list[dict[str, Any]]:
+    def existing_records(self, config: dict[str, Any], digest: str,
+                         also: tuple[str, ...] = ()) -> list[dict[str, Any]]:
         """The records a resumed run already holds (read-only; nothing is written).
 
-        Refuses a stored configuration whose digest differs from ``digest``.
+        Refuses a stored configuration whose digest is neither ``digest`` nor one of ``also``
+        (the same configuration's digests in earlier manifest formats).
         """
         if not self.exists():
             return []
         old = load_manifest(self.path)
-        if old.get("config_digest") != digest:
+        if old.get("config_digest") not in (digest, *also):
             diff = sorted(k for k in set(config) | set(old.get("config", {}))
                           if config.get(k) != old.get("config", {}).get(k))
             raise RunStoreError(
@@ -182,7 +184,7 @@ class RunStore:
         return read_records(self.episodes_path)
 
     def open(self, config: dict[str, Any], digest: str, planned: int, extra: dict[str, Any],
-             rerun_reasons: tuple[str, ...] = ()) -> list[dict[str, Any]]:
+             rerun_reasons: tuple[str, ...] = (), also: tuple[str, ...] = ()) -> list[dict[str, Any]]:
         """Create the run, or reopen it for resuming; returns the records already complete.
 
         Reopening refuses a configuration whose digest differs from the stored one. Records
@@ -199,7 +201,7 @@ class RunStore:
             self._lock.close()
             self._lock = None
             raise RunStoreError(f"{self.path} is in use by another lexibench process") from None
-        records = self.existing_records(config, digest)
+        records = self.existing_records(config, digest, also)
         if self.exists():
             self._truncate_partial_line()
             self.manifest = load_manifest(self.path)

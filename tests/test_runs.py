@@ -333,3 +333,32 @@ def test_a_plugin_adds_an_arm_family_to_ablate(td_env, tmp_path):
     r = lexibench("ablate", "--suite", "tiny", "--ablation", str(ablation), "--noise-levels", "0.1",
                   "--out", str(tmp_path / "x"), "--quiet", env=td_env)
     assert r.returncode != 0 and "this ablation has none" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_a_run_begun_when_arms_carried_a_lexicon_flag_resumes(td_env, tmp_path):
+    """Manifests written before arms dropped their ``lexicon`` flag hash it into the config
+    digest and name the default run directory after it; such a run resumes, not restarts."""
+    import hashlib
+
+    write_suite(tmp_path / "suites", episodes=2, seeds=(0,))
+    env = {**td_env, "LEXIBENCH_RESULTS": str(tmp_path / "results")}
+    r = lexibench("run", "--suite", "tiny", "--backbone", "oracle", "--quiet", env=env)
+    assert r.returncode == 0, r.stderr
+    (run,) = (tmp_path / "results").iterdir()
+    manifest = json.loads((run / "manifest.json").read_text())
+    config = manifest["config"]
+    for arm in config["arms"]:
+        arm["lexicon"] = False
+    legacy = hashlib.sha256(json.dumps(config, sort_keys=True, separators=(",", ":"), default=str).encode()).hexdigest()
+    manifest["config_digest"] = legacy
+    old = run.with_name(run.name[:-8] + legacy[:8])
+    (run / "manifest.json").write_text(json.dumps(manifest))
+    lines = (run / "episodes.jsonl").read_text().splitlines(keepends=True)
+    (run / "episodes.jsonl").write_text("".join(lines[:-2]))  # as if stopped before its last two episodes
+    run.rename(old)
+    r = lexibench("run", "--suite", "tiny", "--backbone", "oracle", "--quiet", "--resume", env=env)
+    assert r.returncode == 0, r.stderr
+    assert [p.name for p in (tmp_path / "results").iterdir()] == [old.name]
+    back = json.loads((old / "manifest.json").read_text())
+    assert back["status"] == "complete" and back["completed"] == len(lines) and back["config_digest"] == legacy
+    assert len(_records(old)) == len(lines)

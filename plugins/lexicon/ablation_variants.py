@@ -41,7 +41,7 @@ def codebook_size_arms(arms: list[ArmConfig], value: bool) -> list[ArmConfig]:
     if not value:
         return []
     base = full_arm(arms, "--codebook-sizes")
-    return [ArmConfig(name=f"codebook {label}", backbone=base.backbone, lexicon=True,
+    return [ArmConfig(name=f"codebook {label}", backbone=base.backbone,
                       wrapper=base.wrapper or "lexiconvla", wrapper_options={CODEBOOK_VARIANT_OPTION: variant})
             for label, variant in CODEBOOK_SIZE_ARMS]
 
@@ -53,7 +53,7 @@ def monitor_error_arms(arms: list[ArmConfig], rates: Any) -> list[ArmConfig]:
     for e in rates or ():
         if not 0.0 <= float(e) <= 1.0:
             raise LexibenchError(f"--monitor-errors: every rate must be in [0, 1], got {e}")
-        out.append(ArmConfig(name=f"monitor error {float(e):g}", backbone=base.backbone, lexicon=True,
+        out.append(ArmConfig(name=f"monitor error {float(e):g}", backbone=base.backbone,
                              wrapper=base.wrapper or "lexiconvla", planner="privileged",
                              planner_options={"error_rate": float(e)}))
     return out

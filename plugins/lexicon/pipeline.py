@@ -157,7 +157,7 @@ class ArmNeeds:
 
 def arm_needs(arm: Any) -> ArmNeeds:
     """The policy kind and VQAA variant of an arm (its options read, nothing changed)."""
-    if not arm.lexicon:
+    if not arm.wrapped:
         return ArmNeeds("base")
     wo = arm.wrapper_options or {}
     if wo.get("no_codebooks"):
@@ -494,7 +494,7 @@ def prepare_arms(arms: Sequence[Any], suite: Any, profile: str | None, progress:
     (``profile``, ``seeds``, ``episodes``) when a profile was given or an arm was prepared,
     else None.
     """
-    if profile is None and not any(a.lexicon for a in arms):
+    if profile is None and not any(a.wrapped for a in arms):
         for a in arms:
             (a.wrapper_options or {}).pop(CODEBOOK_VARIANT_OPTION, None)
         return None

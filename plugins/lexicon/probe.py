@@ -174,7 +174,17 @@ class ProbeConfig:
         return d
 
     def digest(self) -> str:
-        return hashlib.sha256(json.dumps(self.to_dict(), sort_keys=True, default=str).encode()).hexdigest()
+        return _sha256(self.to_dict())
+
+    def legacy_digest(self) -> str:
+        """The digest while arms also stored a ``lexicon`` flag (a probe begun then resumes)."""
+        d = self.to_dict()
+        d["arm"] = {**d["arm"], "lexicon": d["arm"].get("wrapper") is not None}
+        return _sha256(d)
+
+
+def _sha256(d: dict[str, Any]) -> str:
+    return hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()
 
 
 def _tcp(sim: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -270,9 +280,9 @@ def probe(config: ProbeConfig, run_dir: str | Path, registry=None, progress=None
     unknown = [t for t in config.tasks if t not in {s.name for s in suite.tasks}]
     if unknown:
         raise LexibenchError(f"suite {suite.name} has no task {', '.join(unknown)}")
-    arm = ArmConfig(**config.arm)
+    arm = ArmConfig(**{k: v for k, v in config.arm.items() if k != "lexicon"})
     store = RunStore(run_dir)
-    done = {r["key"] for r in store.existing_records(config.to_dict(), config.digest())}
+    done = {r["key"] for r in store.existing_records(config.to_dict(), config.digest(), (config.legacy_digest(),))}
     sim = registry.build("simulator", suite.simulator, **{**suite.simulator_options, **config.simulator_options})
     oracle = arm.backbone == "expert" and not arm.wrapper
     policy = DemoReplayOracle() if oracle else build_policy(registry, arm)
@@ -280,7 +290,8 @@ def probe(config: ProbeConfig, run_dir: str | Path, registry=None, progress=None
     ran = 0
     try:
         sim.check()
-        store.open(config.to_dict(), config.digest(), 0, {"environment": environment_info(), "kind": "probe"})
+        store.open(config.to_dict(), config.digest(), 0, {"environment": environment_info(), "kind": "probe"},
+                   also=(config.legacy_digest(),))
         for name in config.tasks:
             task = suite.task(name)
             sim.validate_task(task)

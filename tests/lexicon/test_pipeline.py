@@ -244,7 +244,7 @@ def test_extra_ablation_arms_and_rate_range():
 
     variants = ablation_variants()
     assert {v.name: v.plugin for v in variants} == {"codebook_sizes": "lexicon", "monitor_errors": "lexicon"}
-    full = ArmConfig(name="LexiconVLA (rvt)", backbone="rvt", lexicon=True, wrapper="lexiconvla")
+    full = ArmConfig(name="LexiconVLA (rvt)", backbone="rvt", wrapper="lexiconvla")
     arms = add_variant_arms([full], variants, {"codebook_sizes": True, "monitor_errors": (0.0, 0.1)})[1:]
     assert [a.name for a in arms] == ["codebook x0.25", "codebook x0.5", "codebook x2", "monitor error 0",
                                       "monitor error 0.1"]
@@ -255,7 +255,7 @@ def test_extra_ablation_arms_and_rate_range():
     with pytest.raises(LexibenchError, match="--codebook-sizes varies the ablation's LexiconVLA arm"):
         add_variant_arms([ArmConfig(name="rvt", backbone="rvt")], variants, {"codebook_sizes": True})
     base, lex = lexicon_run_arms("rvt", None, "lexiconvla", {"threads": 1})
-    assert (base.lexicon, lex.lexicon, base.name, lex.name) == (False, True, "rvt", "LexiconVLA (rvt)")
+    assert (base.wrapped, lex.wrapped, base.name, lex.name) == (False, True, "rvt", "LexiconVLA (rvt)")
     assert base.backbone_options is not lex.backbone_options  # prepare_arms fills each arm's own checkpoint
 
 
@@ -286,18 +286,18 @@ def test_prepare_arms_fills_checkpoints_per_arm(tmp_path, monkeypatch):
     # skipped where it needs no codes or has an adapter, and a clear error where it needs codes
     from lexibench.protocol import ArmConfig
 
-    mine = ArmConfig("mine", "rvt", {"checkpoint": "X"}, lexicon=True, wrapper="lexiconvla",
+    mine = ArmConfig("mine", "rvt", {"checkpoint": "X"}, wrapper="lexiconvla",
                      wrapper_options={"adapter": "Y"})
-    oracle = ArmConfig("oracle", "oracle", lexicon=True, wrapper="lexiconvla",
+    oracle = ArmConfig("oracle", "oracle", wrapper="lexiconvla",
                        wrapper_options={"codebook_variant": "no-v3a", "adapter": "Y"})
-    subtask_only = ArmConfig("w/o codebooks", "oracle", lexicon=True, wrapper="lexiconvla",
+    subtask_only = ArmConfig("w/o codebooks", "oracle", wrapper="lexiconvla",
                              wrapper_options={"no_codebooks": True})
     built.clear()
     assert pipeline.prepare_arms([mine, oracle, subtask_only], resolve_suite("smoke"), None, lambda s: None,
                                  root=tmp_path) is None
     assert built == [] and mine.backbone_options == {"checkpoint": "X"} and oracle.backbone_options == {}
     assert oracle.wrapper_options == {"adapter": "Y"}
-    random_arm = ArmConfig("LexiconVLA (random)", "random", lexicon=True, wrapper="lexiconvla")
+    random_arm = ArmConfig("LexiconVLA (random)", "random", wrapper="lexiconvla")
     with pytest.raises(LexibenchError, match="backbone 'random' is not a trainable keyframe model.*"
                                              "register_keyframe_models.*adapter=DIR"):
         pipeline.prepare_arms([random_arm], resolve_suite("smoke"), "smoke", lambda s: None, root=tmp_path)
