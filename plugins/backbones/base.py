@@ -13,7 +13,7 @@ returns logits; the shared training loop (``training.train``) and policy
 
 The optional code injector (``injector.CodeInjector``) is built by the base class when an
 :class:`~.injector.InjectorConfig` is given; subclasses call ``self.inject_tokens`` /
-``self.strip_tokens`` (see their use in ``rvt.py``).
+``self.strip_tokens`` (see their use in ``rvt/model.py``).
 """
 
 from __future__ import annotations

@@ -42,7 +42,7 @@ def register_commands(cli):
     from .commands import attach
 
     attach(cli)
-    from .bridgevla_pretrain import attach as attach_heatmap_pretraining  # BridgeVLA: `train heatmaps`
+    from .bridgevla.pretrain import attach as attach_heatmap_pretraining  # BridgeVLA: `train heatmaps`
 
     attach_heatmap_pretraining(cli)
 

@@ -12,7 +12,7 @@ from lexibench_plugins.backbones.training import TrainOptions, load_checkpoint, 
 
 
 def _tiny_bridgevla():
-    from lexibench_plugins.backbones.bridgevla_net import BridgeVLAConfig
+    from lexibench_plugins.backbones.bridgevla.network import BridgeVLAConfig
 
     return BridgeVLAConfig(image_size=16, image_encoder="random", dim=32, depth=1, heads=2, max_text_tokens=8,
                            num_points=256)

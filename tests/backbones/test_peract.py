@@ -33,7 +33,7 @@ def _batch(synthetic, lang_table, cfg, idx=(0, 1, 2, 3), augment=False):
 
 
 def test_voxelizer_hand_placed_points():
-    from lexibench_plugins.backbones.peract_net import VOXEL_CHANNELS, voxelize
+    from lexibench_plugins.backbones.peract.network import VOXEL_CHANNELS, voxelize
 
     pts = np.array([
         [0.10, 0.10, 0.10, 1.0, 0.0, 0.0],   # voxel (0, 0, 0), red
@@ -58,7 +58,7 @@ def test_voxelizer_hand_placed_points():
 
 
 def test_voxelizer_anisotropic_box_and_empty_cloud():
-    from lexibench_plugins.backbones.peract_net import voxelize
+    from lexibench_plugins.backbones.peract.network import voxelize
 
     box = ((-1.0, 0.0, 0.0), (1.0, 0.5, 0.25))
     v = voxelize(np.array([[0.1, 0.3, 0.2, 1, 1, 1]], np.float32), box, 4)
@@ -70,7 +70,7 @@ def test_voxelizer_anisotropic_box_and_empty_cloud():
 
 def test_voxel_targets_round_trip_to_the_point():
     from lexibench_plugins.backbones.peract import target_voxels
-    from lexibench_plugins.backbones.peract_net import voxel_centres
+    from lexibench_plugins.backbones.peract.network import voxel_centres
 
     box = ((-0.35, -0.45, -0.005), (0.35, 0.45, 0.6))
     g = 16

@@ -18,11 +18,11 @@ from typing import Any, Mapping
 
 import torch
 
-from .base import PROPRIO_DIM, KeyframeBackbone, mlp, scene_cube
-from .heads import discrete_losses, gaussian_targets, heatmap_probs, recover_point, soft_cross_entropy
-from .injector import InjectorConfig
-from .mvt import MultiViewConfig, MultiViewCore, heatmap_pooled_features
-from .render import ViewSet, render_views
+from ..base import PROPRIO_DIM, KeyframeBackbone, mlp, scene_cube
+from ..heads import discrete_losses, gaussian_targets, heatmap_probs, recover_point, soft_cross_entropy
+from ..injector import InjectorConfig
+from ..mvt import MultiViewConfig, MultiViewCore, heatmap_pooled_features
+from ..render import ViewSet, render_views
 
 
 @dataclass

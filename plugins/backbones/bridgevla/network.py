@@ -31,8 +31,8 @@ from typing import Callable, Optional
 import torch
 import torch.nn as nn
 
-from .base import PROPRIO_DIM, BackboneConfig
-from .bridgevla_modules import (FrozenImageEncoder, TokenTransformer, convex_upsample, sample_grid_tokens,
+from ..base import PROPRIO_DIM, BackboneConfig
+from .modules import (FrozenImageEncoder, TokenTransformer, convex_upsample, sample_grid_tokens,
                                 sinusoidal_2d)
 
 __all__ = ["BridgeVLAConfig", "BridgeVLANet"]

@@ -22,11 +22,11 @@ from typing import Any, Mapping
 import torch
 from torch import nn
 
-from .base import PROPRIO_DIM, KeyframeBackbone, mlp, scene_cube
-from .heads import gaussian_targets, heatmap_probs, recover_point, soft_cross_entropy
-from .injector import InjectorConfig
-from .mvt import MultiViewConfig, MultiViewCore, point_features
-from .render import RVT2_VIEWS, ViewSet, render_views
+from ..base import PROPRIO_DIM, KeyframeBackbone, mlp, scene_cube
+from ..heads import gaussian_targets, heatmap_probs, recover_point, soft_cross_entropy
+from ..injector import InjectorConfig
+from ..mvt import MultiViewConfig, MultiViewCore, point_features
+from ..render import RVT2_VIEWS, ViewSet, render_views
 
 import torch.nn.functional as F
 

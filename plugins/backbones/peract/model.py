@@ -1,6 +1,6 @@
 """PerAct-style backbone (``peract``): voxel grid, 3D patches, Perceiver latents, voxel Q-values.
 
-The model (:mod:`.peract_net`) follows PerAct (Shridhar et al. 2022) at CPU scale: the
+The model (:mod:`.network`) follows PerAct (Shridhar et al. 2022) at CPU scale: the
 fused point cloud becomes a ``grid``^3 voxel grid (10 channels per voxel: mean xyz, mean
 rgb, occupancy, voxel coordinates) over the workspace box, a 3D conv stem and 4^3 patch
 embedding give 512 voxel tokens, Perceiver latents cross-attend to the voxel tokens, the
@@ -8,7 +8,7 @@ instruction's MiniLM token embeddings and a proprio token, a latent self-attenti
 follows, the voxel tokens read the latents back and are upsampled to a Q-value per voxel.
 Translation = the best voxel (cross-entropy over the whole grid: PerAct's one-hot
 target, or a Gaussian of ``trans_sigma`` voxels) plus a sub-voxel offset (CPU-scale
-addition, see :mod:`.peract_net`); rotation (72 bins x 3 Euler axes, independent as in
+addition, see :mod:`.network`); rotation (72 bins x 3 Euler axes, independent as in
 PerAct), gripper open and ignore-collisions come from the max-pooled latents and decoded
 voxel features (PerAct), plus, with ``rot_readout="local"``, the decoded patch token and
 voxel features at the translation voxel (the target voxel when training, the best one when
@@ -29,10 +29,10 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from .base import KeyframeBackbone
-from .bridgevla import text_tokens
-from .heads import discrete_losses, soft_cross_entropy
-from .peract_net import PerActConfig, PerActNet, voxel_centres, voxelize
+from ..base import KeyframeBackbone
+from ..bridgevla.model import text_tokens
+from ..heads import discrete_losses, soft_cross_entropy
+from .network import PerActConfig, PerActNet, voxel_centres, voxelize
 
 __all__ = ["PerActConfig", "PerActBackbone", "MODEL_CLASS", "target_voxels", "gaussian_voxel_targets"]
 

@@ -9,7 +9,7 @@ Pipeline (one keyframe), following BridgeVLA (Li et al. 2025) on RVT-2's coarse-
    stride-8 cut), the instruction through the frozen all-MiniLM-L6-v2 (token embeddings);
    a trainable Transformer fuses image patch tokens, text tokens and a proprio token.
 3. Per view, a per-patch logit and a 9 x 8^2 convex mask are read off the image tokens and
-   convex-upsampled to a full-resolution heatmap (:func:`~.bridgevla_modules.convex_upsample`).
+   convex-upsampled to a full-resolution heatmap (:func:`~.modules.convex_upsample`).
    The 3D point is recovered from the three heatmaps (``heads.recover_point``).
 4. Stage 2: the cloud is re-rendered in a cube ``zoom`` (4) times smaller centred on that
    point, and the SAME network (with a stage embedding) predicts the final heatmap.
@@ -24,7 +24,7 @@ the discrete heads. Deviations from BridgeVLA (CPU scale; what restores each): P
 Transformer (``image_encoder="hf:<PaliGemma dir>"`` with the weights on disk swaps the
 image tower; the Gemma text side has no switch here); 224 px views -> 64 px; the optional
 heatmap pretraining uses object-centre Gaussians computed from the demos' segmentation
-masks (see :mod:`.bridgevla_pretrain`), not BridgeVLA's 120k detection images.
+masks (see :mod:`.pretrain`), not BridgeVLA's 120k detection images.
 """
 
 from __future__ import annotations
@@ -35,10 +35,10 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from .base import KeyframeBackbone, scene_cube
-from .bridgevla_net import BridgeVLAConfig, BridgeVLANet
-from .heads import gaussian_targets, heatmap_probs, recover_point, soft_cross_entropy
-from .render import ViewSet, render_views
+from ..base import KeyframeBackbone, scene_cube
+from .network import BridgeVLAConfig, BridgeVLANet
+from ..heads import gaussian_targets, heatmap_probs, recover_point, soft_cross_entropy
+from ..render import ViewSet, render_views
 
 __all__ = ["BridgeVLAConfig", "BridgeVLABackbone", "MODEL_CLASS", "text_tokens"]
 
@@ -51,7 +51,7 @@ def _strings_of_embeddings(lang: torch.Tensor) -> Optional[list[str]]:
     cache gives back the strings, so the token embeddings can be taken without the batch
     carrying text. None when a row is not in the cache.
     """
-    from . import language
+    from .. import language
 
     table = getattr(language, "_MEMORY", None)
     if not table:
@@ -81,7 +81,7 @@ def text_tokens(batch: Mapping[str, Any], max_tokens: int, mode: str = "tokens")
     if texts is None and mode == "tokens" and "lang" in batch:
         texts = _strings_of_embeddings(batch["lang"])
     if texts is not None:
-        from .bridgevla_text import token_embeddings
+        from .text import token_embeddings
 
         emb, pad = token_embeddings(list(texts), max_tokens)
         keep = max(1, int((~pad).sum(1).max()))  # all-padding columns change nothing but cost
@@ -199,7 +199,7 @@ class BridgeVLABackbone(KeyframeBackbone):
     # -------------------------------------------------------------- heatmap pretraining
 
     def pretrain_loss(self, batch: Mapping[str, Any]) -> torch.Tensor:
-        """Heatmap pretraining on object-centre targets (:mod:`.bridgevla_pretrain`).
+        """Heatmap pretraining on object-centre targets (:mod:`.pretrain`).
 
         ``batch`` holds ``points``/``point_mask``/``proprio`` and either ``instructions`` or
         ``lang``, plus ``object_centres`` (B, M, 3) and ``object_mask`` (B, M). Target: the

@@ -35,7 +35,7 @@ import numpy as np
 import torch
 import torch.nn as nn
 
-from .base import PROPRIO_DIM, BackboneConfig
+from ..base import PROPRIO_DIM, BackboneConfig
 
 __all__ = ["PerActConfig", "PerActNet", "voxelize", "VOXEL_CHANNELS"]
 

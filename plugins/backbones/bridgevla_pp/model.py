@@ -30,8 +30,8 @@ import numpy as np
 import torch
 from torch import nn
 
-from .bridgevla import BridgeVLABackbone
-from .bridgevla_net import BridgeVLAConfig
+from ..bridgevla.model import BridgeVLABackbone
+from ..bridgevla.network import BridgeVLAConfig
 
 __all__ = ["BridgeVLAPPConfig", "BridgeVLAPPBackbone", "MODEL_CLASS"]
 
@@ -84,7 +84,7 @@ class BridgeVLAPPBackbone(BridgeVLABackbone):
 
     def bind_samples(self, samples: Any) -> None:
         """Allocate the training memory bank for a sample set (demo ids and keyframe indices)."""
-        from .samples import history_indices
+        from ..samples import history_indices
 
         self._history = history_indices(samples, self.config.memory_size)
         self._bank = torch.zeros(len(samples), 2 * self.config.dim)

@@ -68,7 +68,7 @@ def build_pretrain_set(files: Sequence[Path], cameras: Sequence[str], num_points
     of every keyframe observation of the first ``per_task`` demos of each file."""
     from lexibench_plugins.maniskill.observations import DEFAULT_WORKSPACE_BOUNDS, fused_point_cloud
 
-    from .samples import read_demos, scene_facts, subsample
+    from ..samples import read_demos, scene_facts, subsample
 
     t0 = time.perf_counter()
     rows: dict[str, list] = {k: [] for k in ("points", "counts", "centres", "gripper_open", "fingers",
@@ -112,9 +112,9 @@ def pretrain_batch(data: dict[str, Any], idx: np.ndarray, config: Any, rng: np.r
     """A pretraining batch (SE(3)-augmented like action training: the centres move with the cloud)."""
     import torch
 
-    from .geometry import apply_se3_augmentation
-    from .language import encode
-    from .samples import AUG_TRANSLATION, AUG_YAW_DEG, proprio_vector
+    from ..geometry import apply_se3_augmentation
+    from ..language import encode
+    from ..samples import AUG_TRANSLATION, AUG_YAW_DEG, proprio_vector
 
     pts = data["points"][idx].astype(np.float32)
     mask = np.arange(pts.shape[1])[None] < data["counts"][idx][:, None]
@@ -194,9 +194,9 @@ def train_heatmaps(backbone, suite_name, demos_dir, per_task, steps, batch_size,
     from lexibench.cli import parse_options
     from lexibench.suite import resolve_suite
 
-    from . import registry
-    from .samples import artifacts_root, demo_files
-    from .training import read_meta, save_checkpoint
+    from .. import registry
+    from ..samples import artifacts_root, demo_files
+    from ..training import read_meta, save_checkpoint
 
     torch.set_num_threads(1)
     out = Path(out_dir)
@@ -210,7 +210,7 @@ def train_heatmaps(backbone, suite_name, demos_dir, per_task, steps, batch_size,
     if bad:
         raise LexibenchError(f"unknown {backbone} option(s) {bad}")
     cfg = replace(cfg, **{k: tuple(v) if isinstance(v, list) else v for k, v in overrides.items()})
-    from .commands import _default_demos
+    from ..commands import _default_demos
 
     demos_dir = demos_dir or _default_demos()
     files, missing = demo_files(demos_dir, [t.name for t in resolve_suite(suite_name).tasks])

@@ -26,7 +26,7 @@ _MEMORY: dict[tuple[str, int], np.ndarray] = {}
 
 def _model():
     """The one frozen MiniLM of the process (shared with the sentence encoder in language.py)."""
-    from .language import minilm as shared_model
+    from ..language import minilm as shared_model
 
     return shared_model()
 
