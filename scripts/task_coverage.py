@@ -14,7 +14,7 @@ from pathlib import Path
 import gymnasium as gym
 
 from lexibench.suite import resolve_suite
-from lexibench_plugins.maniskill.experts.common import ATOMIC_ACTIONS
+from lexibench_plugins.maniskill.atomic_actions import ATOMIC_ACTIONS
 from lexibench_plugins.maniskill.tasks import TASKS, load_all
 
 

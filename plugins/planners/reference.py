@@ -234,7 +234,7 @@ def _load_cache(path: str | None) -> Any:
     try:
         from lexibench_plugins.lexicon.dataset.describe import PhrasingCache
     except ImportError:
-        raise LexibenchError("reference planner: phrasings need plugins/lexicon/dataset/describe.py "
+        raise LexibenchError("reference planner: phrasings need plugins/lexicon/dataset/describe/ "
                              "(PhrasingCache), which is not installed") from None
     return PhrasingCache.from_descriptions(rows)
 

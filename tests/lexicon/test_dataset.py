@@ -265,7 +265,7 @@ def test_nearest_observation():
 # -- loader -------------------------------------------------------------------------------
 def test_items_have_vqaa_layout(built):
     from lexibench_plugins.lexicon.dataset.loader import AtomActionDataset, label_names
-    from lexibench_plugins.maniskill.experts.common import ATOMIC_ACTIONS
+    from lexibench_plugins.maniskill.atomic_actions import ATOMIC_ACTIONS
 
     ds = AtomActionDataset(built["out"], split="all")
     assert len(ds) == 21 and ds.label_names == list(ATOMIC_ACTIONS) == label_names
@@ -409,7 +409,7 @@ def test_cluster_metrics_separated_clusters():
 
 def test_granularity(built):
     from lexibench_plugins.lexicon.dataset.granularity import FAMILY_OF, compare, relative_sequence, render
-    from lexibench_plugins.maniskill.experts.common import ATOMIC_ACTIONS
+    from lexibench_plugins.maniskill.atomic_actions import ATOMIC_ACTIONS
 
     assert set(FAMILY_OF) <= set(ATOMIC_ACTIONS) and set(FAMILY_OF.values()) == {"pick", "place", "open", "close",
                                                                                    "turn"}

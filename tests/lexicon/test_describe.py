@@ -16,6 +16,7 @@ import pytest
 
 from lexibench.errors import LexibenchError
 from lexibench_plugins.lexicon.dataset import describe as D
+from lexibench_plugins.lexicon.dataset.describe import grammar
 from lexibench_plugins.lexicon.dataset import llm as L
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -76,10 +77,10 @@ def _contexts(seed_labels=D.LABELS):
 
 
 def test_labels_are_the_experts_vocabulary():
-    from lexibench_plugins.maniskill.experts.common import ATOMIC_ACTIONS
+    from lexibench_plugins.maniskill.atomic_actions import ATOMIC_ACTIONS
 
-    assert D.LABELS == ATOMIC_ACTIONS
-    assert set(D.DEFINITIONS) == set(D.NOUNS) == set(D.LABELS) == set(D._LEX)
+    assert D.LABELS is ATOMIC_ACTIONS  # one vocabulary, no copy
+    assert set(D.DEFINITIONS) == set(D.NOUNS) == set(D.LABELS) == set(grammar._LEX)
 
 
 @pytest.mark.parametrize("label", D.LABELS)
@@ -103,10 +104,10 @@ def test_styles_differ_in_form():
             words = {s: len(d[s].split()) for s in D.STYLES}
             assert words["short"] <= 12 and words["short"] < words["detailed"], d
             # object-first: the object, or for a tool phase the thing the tool acts on
-            tool = ctx.target and ctx.label in D.TOOL_LABELS - {"approach"} and "imp_t" in D._LEX[ctx.label]
+            tool = ctx.target and ctx.label in D.TOOL_LABELS - {"approach"} and "imp_t" in grammar._LEX[ctx.label]
             subject = ctx.target if tool else ctx.object
             if subject:
-                assert d["object_focused"].startswith(D._cap(D.noun_phrase(subject))), d
+                assert d["object_focused"].startswith(grammar._cap(D.noun_phrase(subject))), d
             assert not (_words(d["abstract"]) & _words("red cube drawer handle green plate")), d
             assert re.match(r"(Goal:|The aim of this phase is|Make sure)", d["goal_focused"]), d
             assert " until " in d["instructional"], d

@@ -26,7 +26,7 @@ import numpy as np
 import pytest
 
 from lexibench.interfaces import KeyframeAction
-from lexibench_plugins.maniskill.experts.common import ATOMIC_ACTIONS
+from lexibench_plugins.maniskill.atomic_actions import ATOMIC_ACTIONS
 from lexibench_plugins.maniskill.tasks import MSTask, get_task
 
 #: the sections every task module's docstring has

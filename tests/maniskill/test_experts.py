@@ -8,7 +8,8 @@ import pytest
 
 from lexibench.errors import LexibenchError
 from lexibench.interfaces import EpisodeContext, KeyframeAction, Observation
-from lexibench_plugins.maniskill.experts.common import ATOMIC_ACTIONS, keyframe
+from lexibench_plugins.maniskill.atomic_actions import ATOMIC_ACTIONS
+from lexibench_plugins.maniskill.experts.common import keyframe
 from lexibench_plugins.maniskill.tasks import TASKS, load_all
 
 load_all()

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from lexibench.interfaces import KeyframeAction
-from lexibench_plugins.maniskill.experts.common import ATOMIC_ACTIONS
+from lexibench_plugins.maniskill.atomic_actions import ATOMIC_ACTIONS
 from tests.maniskill import family_helpers as fh
 
 #: sim_task -> (module, split, the env attributes of the objects the cameras must see)

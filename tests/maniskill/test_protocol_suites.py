@@ -4,7 +4,7 @@ unseen tasks are composed of atomic actions that also occur in seen tasks (the p
 import pytest
 
 from lexibench.suite import resolve_suite
-from lexibench_plugins.maniskill.experts.common import ATOMIC_ACTIONS
+from lexibench_plugins.maniskill.atomic_actions import ATOMIC_ACTIONS
 from lexibench_plugins.maniskill.tasks import TASKS, load_all
 
 

@@ -8,7 +8,7 @@ import importlib
 import numpy as np
 import pytest
 
-from lexibench_plugins.maniskill.experts.common import ATOMIC_ACTIONS
+from lexibench_plugins.maniskill.atomic_actions import ATOMIC_ACTIONS
 from lexibench_plugins.maniskill.tasks import TASKS, load_all
 
 RUNNABLE = ["PickCube-v1", "StackCube-v1", "PushCube-v1", "PullCube-v1", "LiftPegUpright-v1", "PullCubeTool-v1",

@@ -63,7 +63,7 @@ class TaskJob:
 
 
 def _label_index() -> dict[str, int]:
-    from lexibench_plugins.maniskill.experts.common import ATOMIC_ACTIONS
+    from lexibench_plugins.maniskill.atomic_actions import ATOMIC_ACTIONS
 
     return {a: i for i, a in enumerate(ATOMIC_ACTIONS)}
 
@@ -530,7 +530,7 @@ def _versions() -> dict[str, str]:
 
 def _manifest(suite_obj, root: Path, ddir: Path, records, rows, per_task, describer, absent, styles, val_fraction,
               split_seed) -> dict[str, Any]:
-    from lexibench_plugins.maniskill.experts.common import ATOMIC_ACTIONS
+    from lexibench_plugins.maniskill.atomic_actions import ATOMIC_ACTIONS
 
     per_action: dict[str, int] = {a: 0 for a in ATOMIC_ACTIONS}
     task_counts: dict[str, int] = {}

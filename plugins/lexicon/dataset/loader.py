@@ -22,7 +22,7 @@ import torch
 from torch.utils.data import Dataset
 
 from lexibench.errors import LexibenchError
-from lexibench_plugins.maniskill.experts.common import ATOMIC_ACTIONS
+from lexibench_plugins.maniskill.atomic_actions import ATOMIC_ACTIONS
 
 from . import store
 from .normalize import Normalizer, load_stats

@@ -17,7 +17,7 @@ from . import store
 
 def counts(root: str | Path) -> dict[str, Any]:
     """Per-action, per-task and per-(action, task) segment counts of a built dataset."""
-    from lexibench_plugins.maniskill.experts.common import ATOMIC_ACTIONS
+    from lexibench_plugins.maniskill.atomic_actions import ATOMIC_ACTIONS
 
     root = store.check_dataset_dir(root)
     manifest = store.read_manifest(root)

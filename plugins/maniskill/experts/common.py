@@ -17,14 +17,8 @@ from transforms3d.euler import euler2quat
 
 from lexibench.interfaces import KeyframeAction
 
+from ..atomic_actions import ATOMIC_ACTIONS
 from ..tasks.base import ExpertKeyframe
-
-#: The paper's 18 atomic-action types (Appendix "Atomic-Action Standard"), in its order.
-ATOMIC_ACTIONS: tuple[str, ...] = (
-    "approach", "grasp", "lift", "transfer", "rotate", "revolve-out", "revolve-in", "push",
-    "flip-close", "place", "press", "hang", "insert", "flip-open", "pull", "slide",
-    "pose-adjust", "wipe",
-)
 
 #: Distance from the TCP to the fingertip pads' centre the grasp poses aim at (ManiSkill's
 #: motion-planning solutions use the same value).

@@ -1,141 +1,19 @@
-"""Eight phase-level English descriptions per atomic-action segment (issue 5, paper Appendix
-"Dataset Construction and Annotation Pipeline", "Language annotation and dataset assembly").
+"""The template grammar: eight descriptions of one phase, in the paper's eight styles, from
+its context (label, object, target, neighbours), and the describer interface."""
 
-The paper has GPT-4o write eight descriptions for every phase, one per style (short, clear,
-object focused, goal focused, detailed, abstract, natural, instructional), from the
-phase-description prompt of Appendix "Prompt Templates". Here the default generator is a
-template grammar that follows the same prompt's requirements, so the dataset builds with no
-network access:
-
-- each description is correct for its phase only (the verb, manner and completion phrases
-  come from the paper's definition of that label in Appendix "Atomic-Action Standard");
-- it names the action and, where the task metadata gives them, the manipulated object and
-  the local target (a place phase's support, the thing a held tool pushes);
-- it never invents details: the only object words it uses are the context's object and
-  target; everything else is generic ("the gripper", "its support", "the hinge" where the
-  label's definition implies one);
-- a label repeated in one task is told apart by its phase context, as the prompt asks
-  ("distinguish the target phase using its phase index and neighbouring labels"):
-  continuation wording when a neighbour has the same label, "after the lift" / "ready for
-  the push" clauses, and an ordinal when the whole context repeats (the third cup of a
-  place-cups episode);
-- the eight styles differ in wording and in form (terse imperative, imperative with manner,
-  a passive object-first sentence, a goal statement, a long sentence with the neighbouring
-  phases, an object-free abstract line, a conversational line, a step with its completion
-  criterion), deterministic given ``seed`` and varied across seeds.
-
-:class:`~lexibench_plugins.lexicon.dataset.llm.EndpointDescriber` sends the paper's prompt
-to an OpenAI-compatible endpoint instead and falls back to these templates on any error;
-:func:`make_describer` picks one. :class:`PhrasingCache` indexes the stored phrasings for the
-planner (issue 8).
-
-Deviation from the paper: templates rather than GPT-4o by default (no network, no key in
-CI). Configure an endpoint (``LEXIBENCH_LLM_BASE_URL``, ``LEXIBENCH_LLM_MODEL``,
-``LEXIBENCH_LLM_API_KEY``) and build with ``--describer endpoint`` to restore the original.
-"""
 
 from __future__ import annotations
 
 import hashlib
 import random
 import re
-from dataclasses import dataclass, field
-from typing import Any, Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Sequence
 
 from lexibench.errors import LexibenchError
 
-#: The paper's eight description styles, in its order (Appendix "Prompt Templates").
-STYLES: tuple[str, ...] = (
-    "short", "clear", "object_focused", "goal_focused", "detailed", "abstract", "natural", "instructional",
-)
-
-#: The 18 atomic-action labels (the same tuple as ``maniskill.experts.common.ATOMIC_ACTIONS``,
-#: repeated here so that describing needs no simulator import; a test keeps them equal).
-LABELS: tuple[str, ...] = (
-    "approach", "grasp", "lift", "transfer", "rotate", "revolve-out", "revolve-in", "push",
-    "flip-close", "place", "press", "hang", "insert", "flip-open", "pull", "slide",
-    "pose-adjust", "wipe",
-)
-
-#: The paper's definition of each label (Appendix "Atomic-Action Standard"), sent to the
-#: endpoint with every phase and the source of the templates' wording.
-DEFINITIONS: dict[str, str] = {
-    "approach": "The end effector moves toward a target object or contact site without making physical contact. "
-                "Its orientation may change during the motion, and the phase ends at a preparatory pose for the "
-                "next interaction.",
-    "grasp": "From a pre-grasp pose, the end effector advances until contact and closes the gripper around the "
-             "target object. The phase establishes a stable hold through friction or geometric constraint.",
-    "lift": "While maintaining a stable grasp, the end effector moves the target object upward until it is fully "
-            "separated from its initial support surface.",
-    "transfer": "While maintaining a stable grasp after lift, the end effector carries the object from its current "
-                "location toward a pre-placement pose near the target region.",
-    "rotate": "While maintaining a stable grasp, the end effector changes the object's orientation through angular "
-              "motion about an axis. The object's overall position remains approximately fixed unless a more "
-              "specific interaction label applies.",
-    "revolve-out": "The end effector applies tangential motion to a component constrained by a fixed axis, such as "
-                   "a hinge, causing it to rotate outward and away from its closed or initial configuration.",
-    "revolve-in": "The end effector applies tangential motion to a component constrained by a fixed axis, causing "
-                  "it to rotate inward toward its closed configuration. Contact may be maintained without a grasp "
-                  "when pushing is sufficient.",
-    "push": "After contact is established, the end effector applies force away from itself along a constrained "
-            "direction, producing translational or mechanically constrained displacement of the target object or "
-            "mechanism.",
-    "flip-close": "The end effector acts on a component that rotates about a predominantly horizontal hinge or "
-                  "pivot, moving it downward from an open state until it reaches the closed configuration.",
-    "place": "From a pre-placement pose, the end effector aligns and lowers a held object onto a target support or "
-             "into a target region, establishing the intended final support relationship.",
-    "press": "After establishing contact with a control or surface, the end effector applies a short displacement "
-             "and controlled force along the contact normal, typically until a mechanical travel limit is reached.",
-    "hang": "The end effector aligns an object's hook, loop, hole, or mounting feature with a fixed support and "
-            "seats it so that the object remains suspended by that support.",
-    "insert": "The end effector aligns a held object with a compatible hole, slot, or interface and advances it "
-              "along the insertion axis until the intended geometric engagement is established.",
-    "flip-open": "The end effector maintains contact with a lid, cover, flap, or similar component and rotates it "
-                 "about a predominantly horizontal hinge or pivot from a closed state to an open state.",
-    "pull": "While maintaining a stable grasp on an object or mechanism handle, the end effector moves toward "
-            "itself along a constrained axis, opening, extending, or extracting the target.",
-    "slide": "The end effector maintains a grasp or firm contact while moving an object or sliding mechanism along "
-             "its constrained linear axis without lifting it from that constraint.",
-    "pose-adjust": "The end effector performs a local correction to its pose or to the pose of a grasped object so "
-                   "that the following interaction can proceed from a better-aligned configuration.",
-    "wipe": "The end effector maintains continuous surface contact, directly or through a held tool, while sweeping "
-            "across a region to produce a covering or cleaning motion.",
-}
-
-#: What each label is called as a noun, for the neighbour clauses ("after the lift").
-NOUNS: dict[str, str] = {
-    "approach": "approach", "grasp": "grasp", "lift": "lift", "transfer": "transfer", "rotate": "rotation",
-    "revolve-out": "outward swing", "revolve-in": "inward swing", "push": "push", "flip-close": "closing flip",
-    "place": "placement", "press": "press", "hang": "hanging", "insert": "insertion", "flip-open": "opening flip",
-    "pull": "pull", "slide": "slide", "pose-adjust": "pose adjustment", "wipe": "wipe",
-}
-
-#: The generic noun phrase a label's templates use when the metadata names no object.
-#: Each follows from the label's definition (a press acts on "a control", a flip on "a
-#: hinged" component), so none invents an object.
-DEFAULT_OBJECT: dict[str, str] = {
-    "press": "the control", "revolve-out": "the hinged part", "revolve-in": "the hinged part",
-    "flip-close": "the hinged part", "flip-open": "the hinged part", "pose-adjust": "the grasped object",
-    "wipe": "the surface", "place": "the held object", "insert": "the held object", "hang": "the held object",
-}
-
-#: Labels whose definition has the object held throughout the phase.
-HELD_LABELS = frozenset({"lift", "transfer", "rotate", "place", "insert", "pose-adjust"})
-#: Labels that end the hold (the expert opens the gripper at the end of the phase).
-RELEASE_LABELS = frozenset({"place", "hang", "insert"})
-#: Labels where a held tool acts on another object: the object is the tool, the target the thing acted on.
-TOOL_LABELS = frozenset({"push", "pull", "slide", "wipe", "approach", "press"})
-#: Labels whose target is the region the held object is being brought to (looked ahead for).
-CARRY_LABELS = frozenset({"transfer", "pose-adjust"})
-
-#: Target nouns that take "into" rather than "onto" in a place phase (containers).
-_CONTAINERS = frozenset({
-    "bin", "cupboard", "safe", "hoop", "dustpan", "box", "drawer", "rack", "slot", "sorter", "basket", "bowl",
-    "container", "shelf", "holder",
-})
-_ACRONYMS = {"usb": "USB"}
-_ORDINAL_ADVERBS = {1: "again", 2: "a third time", 3: "a fourth time", 4: "a fifth time", 5: "a sixth time"}
-_ORDINALS = {1: "second", 2: "third", 3: "fourth", 4: "fifth", 5: "sixth", 6: "seventh", 7: "eighth"}
+from .labels import (_ACRONYMS, _CONTAINERS, _ORDINAL_ADVERBS, _ORDINALS, CARRY_LABELS, DEFAULT_OBJECT,
+                     HELD_LABELS, LABELS, NOUNS, RELEASE_LABELS, STYLES, TOOL_LABELS)
 
 
 @dataclass(frozen=True)
@@ -813,7 +691,7 @@ def make_describer(kind: str = "auto"):
     Both have ``describe_task(task, instruction, labels, objects, targets=None, variation=0,
     seed=0) -> (descriptions, source)``.
     """
-    from .llm import EndpointDescriber, endpoint_configured
+    from ..llm import EndpointDescriber, endpoint_configured
 
     if kind == "templates":
         return TemplateDescriber()
@@ -822,104 +700,3 @@ def make_describer(kind: str = "auto"):
     if kind == "auto":
         return EndpointDescriber() if endpoint_configured() else TemplateDescriber()
     raise LexibenchError(f"unknown describer {kind!r} (templates, endpoint or auto)")
-
-
-# --------------------------------------------------------------------------------------
-# the phrasing cache (the planner's, issue 8)
-
-
-@dataclass(frozen=True)
-class Phrasing:
-    """Stored descriptions of one phase: where they came from and whether objects were swapped."""
-
-    id: str
-    task: str
-    label: str
-    object: str
-    descriptions: dict[str, str]
-    substituted: bool = False
-
-
-@dataclass
-class PhrasingCache:
-    """Dataset phrasings indexed by (task, label, object).
-
-    :meth:`lookup` returns an exact phrasing (same label and object, same task when given,
-    then any task), else one of the same label whose object words are replaced by the asked
-    object's, else None (the caller then writes one with :func:`describe_phase`). Only a
-    phrasing that names no other known object (no support, no tool, no target of another
-    row) is used for substitution: swapping the object alone would leave the rest of its
-    original phase in the text.
-    """
-
-    entries: dict[tuple[str, str, str], list[Phrasing]] = field(default_factory=dict)
-    #: every object and target word the rows name (lower case)
-    vocabulary: set[str] = field(default_factory=set)
-
-    @classmethod
-    def from_descriptions(cls, rows: Iterable[Mapping[str, Any]]) -> "PhrasingCache":
-        """Build from rows with ``task``, ``label`` (or ``action``), ``object``,
-        ``descriptions`` (style -> text; or flat ``desc_<style>`` columns), optionally
-        ``target`` and ``id`` (or ``sample_id``): the dataset index rows as ``dataset build``
-        writes them, or :func:`describe_task` output zipped with its metadata. A malformed
-        row raises :class:`LexibenchError`."""
-        cache = cls()
-        for n, row in enumerate(rows):
-            if not isinstance(row, Mapping):
-                raise LexibenchError(f"phrasing row {n} is not a mapping")
-            # the dataset index spells the label "action" and flattens the texts to desc_<style>
-            label = row.get("label", row.get("action"))
-            descs = row.get("descriptions")
-            if descs is None:
-                descs = {k[len("desc_"):]: v for k, v in row.items() if str(k).startswith("desc_")} or None
-            missing = [k for k, v in (("task", row.get("task")), ("label", label), ("descriptions", descs)) if v is None]
-            if missing:
-                raise LexibenchError(f"phrasing row {n} lacks {', '.join(missing)} "
-                                     "(needs task, label or action, descriptions or desc_<style>)")
-            task, label = str(row["task"]), str(label)
-            if not isinstance(descs, Mapping) or not descs:
-                raise LexibenchError(f"phrasing row {n}: descriptions must be a non-empty style -> text mapping")
-            obj = object_words(row.get("object", "") or "")
-            target = object_words(row.get("target", "") or "")
-            pid = str(row.get("id", row.get("sample_id", f"{task}/{n}")))
-            p = Phrasing(pid, task, label, obj, {str(k): str(v) for k, v in descs.items()})
-            cache.entries.setdefault((task, label, obj.lower()), []).append(p)
-            cache.vocabulary.update(w.lower() for w in (obj, target) if w)
-        return cache
-
-    def __len__(self) -> int:
-        return sum(len(v) for v in self.entries.values())
-
-    def lookup(self, label: str, object: str, task: str | None = None) -> Phrasing | None:
-        """The best stored phrasing for ``label`` acting on ``object`` (see the class docstring)."""
-        obj = object_words(object).lower()
-        if task is not None and (task, label, obj) in self.entries:
-            return self.entries[(task, label, obj)][0]
-        exact = sorted((k for k in self.entries if k[1] == label and k[2] == obj), key=lambda k: (k[0] != task, k))
-        if exact:
-            return self.entries[exact[0]][0]
-        if not obj:
-            return None
-        new = object_words(object)
-        keys = sorted((k for k in self.entries if k[1] == label and k[2]), key=lambda k: (k[0] != task, k))
-        for k in keys:
-            for p in self.entries[k]:
-                swapped = self._substitute(p, new)
-                if swapped is not None:
-                    return Phrasing(p.id, p.task, label, new, swapped, substituted=True)
-        return None
-
-    def _substitute(self, p: Phrasing, new: str) -> dict[str, str] | None:
-        pattern = re.compile(rf"\b{re.escape(p.object)}\b", re.IGNORECASE)
-        if not any(pattern.search(t) for t in p.descriptions.values()):
-            return None
-        others = [w for w in self.vocabulary if w != p.object.lower()]
-        for t in p.descriptions.values():
-            rest = pattern.sub(" ", t).lower()
-            if any(re.search(rf"\b{re.escape(w)}\b", rest) for w in others):
-                return None
-        return {s: pattern.sub(lambda m: _match_case(m.group(0), new), t) for s, t in p.descriptions.items()}
-
-
-def _match_case(found: str, new: str) -> str:
-    return _cap(new) if found[:1].isupper() else new
