@@ -46,7 +46,7 @@ from ..experts.light_bulb_in import expert, pregrasp_pose
 from .base import MSTask, register_task
 from .close_jar import _spread
 from .parts_mechanisms import TwistTracker, set_color, set_friction, tcp_near, tube_shapes
-from .parts_mechanisms2 import bulb_bottom_offset, bulb_shapes
+from .parts_light_bulb import bulb_bottom_offset, bulb_shapes
 from .scene import LexiTableEnv, box, build_actor, set_pose, yaw_quat
 
 

@@ -1,6 +1,6 @@
-"""The mechanisms2 family (docs/tasks/mechanisms2.md): so far light_bulb_in.
+"""light_bulb_in (the mechanisms2 family, docs/tasks/mechanisms2.md).
 
-Its tasks are checked as those of test_family_mechanisms.py are (expert and phase
+It is checked as those of test_family_mechanisms.py are (expert and phase
 predicates, doing nothing, drops after the lift and the transfer, rendering on CPU),
 and screwing in the wrong bulb fails. The multi-seed runs and the render are slow.
 """

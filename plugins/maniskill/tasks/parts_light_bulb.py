@@ -1,4 +1,4 @@
-"""Shared parts of the "mechanisms2" task family (so far: the light bulb).
+"""Shared parts of the light-bulb task (mechanisms2 family, docs/tasks/mechanisms2.md).
 
 A light bulb is an actor whose frame is at its glass sphere's centre: a sphere of
 ``sphere_radius`` and, below it, a cylindrical base (radius ``base_radius``, half length
