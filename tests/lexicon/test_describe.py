@@ -80,7 +80,7 @@ def test_labels_are_the_experts_vocabulary():
     from lexibench_plugins.maniskill.atomic_actions import ATOMIC_ACTIONS
 
     assert D.LABELS is ATOMIC_ACTIONS  # one vocabulary, no copy
-    assert set(D.DEFINITIONS) == set(D.NOUNS) == set(D.LABELS) == set(grammar._LEX)
+    assert set(D.DEFINITIONS) == set(D.NOUNS) == set(D.LABELS) == set(grammar._PHRASES)
 
 
 @pytest.mark.parametrize("label", D.LABELS)
@@ -104,7 +104,7 @@ def test_styles_differ_in_form():
             words = {s: len(d[s].split()) for s in D.STYLES}
             assert words["short"] <= 12 and words["short"] < words["detailed"], d
             # object-first: the object, or for a tool phase the thing the tool acts on
-            tool = ctx.target and ctx.label in D.TOOL_LABELS - {"approach"} and "imp_t" in grammar._LEX[ctx.label]
+            tool = ctx.target and ctx.label in D.TOOL_LABELS - {"approach"} and "imp_t" in grammar._PHRASES[ctx.label]
             subject = ctx.target if tool else ctx.object
             if subject:
                 assert d["object_focused"].startswith(grammar._cap(D.noun_phrase(subject))), d

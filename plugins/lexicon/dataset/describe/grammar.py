@@ -82,7 +82,7 @@ def _sentence(s: str) -> str:
 
 
 # --------------------------------------------------------------------------------------
-# the per-label lexicon
+# the per-label phrase table
 #
 # Slots ({o} object NP, {t} target NP, {O}/{T} capitalised, {be}/{tbe} is|are, {it}/{its}
 # pronouns of the object, {prep} onto|into):
@@ -96,7 +96,7 @@ def _sentence(s: str) -> str:
 #   nat / nat_t     conversational phrasing
 # A "_t" list exists only for labels that use a target; it is used when the context has one.
 
-_LEX: dict[str, dict[str, tuple[str, ...]]] = {
+_PHRASES: dict[str, dict[str, tuple[str, ...]]] = {
     "approach": dict(
         imp=("approach {o}", "move toward {o}", "reach toward {o}", "bring the gripper up to {o}"),
         imp_t=("move {o} toward {t}", "bring {o} over to {t}", "approach {t} with {o} in hand"),
@@ -384,18 +384,18 @@ def _rng(seed: int, ctx: PhaseContext, style: str, attempt: int) -> random.Rando
 
 
 class _Phase:
-    """The filled slots of one phase: object words, pronouns and the label's lexicon."""
+    """The filled slots of one phase: object words, pronouns and the label's phrase table."""
 
     def __init__(self, ctx: PhaseContext):
-        if ctx.label not in _LEX:
+        if ctx.label not in _PHRASES:
             raise LexibenchError(f"unknown atomic-action label {ctx.label!r} (one of: {', '.join(LABELS)})")
         self.ctx = ctx
-        self.lex = _LEX[ctx.label]
+        self.phrases = _PHRASES[ctx.label]
         o = noun_phrase(ctx.object) or DEFAULT_OBJECT.get(ctx.label, "the object")
         t = noun_phrase(ctx.target)
         if t == o:  # a target equal to the object adds nothing ("place the cup onto the cup")
             t = ""
-        self.has_target = bool(t) and "imp_t" in self.lex
+        self.has_target = bool(t) and "imp_t" in self.phrases
         plural_o, plural_t = _plural(o), _plural(t)
         last_t = t.split()[-1].lower() if t else ""
         self.slots = {
@@ -408,8 +408,8 @@ class _Phase:
 
     def pick(self, rng: random.Random, slot: str) -> str:
         """A random alternative of ``slot`` (its target form when the phase has a target), filled."""
-        options = self.lex.get(slot + "_t") if self.has_target and slot + "_t" in self.lex else None
-        options = options or self.lex[slot]
+        options = self.phrases.get(slot + "_t") if self.has_target and slot + "_t" in self.phrases else None
+        options = options or self.phrases[slot]
         return rng.choice(options).format(**self.slots)
 
     # the phase-context pieces ------------------------------------------------------
@@ -527,7 +527,7 @@ def _detailed(ph: _Phase, rng: random.Random) -> str:
 
 
 def _abstract(ph: _Phase, rng: random.Random) -> str:
-    text = rng.choice(ph.lex["abstract"])
+    text = rng.choice(ph.phrases["abstract"])
     if ph.ctx.repeated:
         nx = ph.ctx.next
         text += f" as {ph.ordinal_noun()}"
@@ -622,7 +622,7 @@ def phase_contexts(task: str, instruction: str, labels: Sequence[str], objects: 
     if targets is not None and len(targets) != len(labels):
         raise LexibenchError(f"task {task!r}: {len(labels)} phase labels but {len(targets)} phase targets")
     for lab in labels:
-        if lab not in _LEX:
+        if lab not in _PHRASES:
             raise LexibenchError(f"task {task!r}: unknown atomic-action label {lab!r} (one of: {', '.join(LABELS)})")
     n = len(labels)
     if targets is not None:
