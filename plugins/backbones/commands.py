@@ -113,6 +113,9 @@ def _train(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, r
         from lexibench import zoo
 
         out_dir = str(zoo.entry_dir(zoo_entry))
+        if (Path(out_dir) / zoo.CARD).is_file() and zoo.load_card(zoo_entry)["status"] == "final":
+            raise LexibenchError(f"zoo/{zoo_entry} is final: its schedule is done and it keeps no optimizer "
+                                 "state; train a new entry (--zoo NEW_NAME, --init-from zoo:" + zoo_entry + ")")
         resume = resume or (Path(out_dir) / "checkpoint.json").exists()
     from .training import resolve_device
 

@@ -185,3 +185,12 @@ def test_a_stint_on_other_demos_than_the_entry_was_trained_on_is_announced(tmp_p
     other = [write_demos(tmp_path / "two" / "a.h5", [demo(1.0)])]
     assert _check_demos("rvt-seen", other) != first
     assert f"not the ones zoo/rvt-seen was trained on ({first})" in capsys.readouterr().err
+
+
+def test_a_final_entry_is_not_trained_further():
+    from tests.test_bad_input_battery import invoke
+
+    _stint(end=1000, finished=True)
+    assert zoo.load_card("bridgevla-seen")["status"] == "final"
+    code, text = invoke(["train", "policy", "--backbone", "bridgevla", "--zoo", "bridgevla-seen", "--steps", "2000"])
+    assert code == 2 and "zoo/bridgevla-seen is final" in text and text.count("\n") == 1, text
