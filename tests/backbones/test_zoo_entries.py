@@ -36,6 +36,8 @@ def test_every_policy_entry_validates_and_loads(card):
     assert stints and stints[-1]["end_step"] == card["training"]["schedule"]["steps_done"]
     if card.get("evaluation"):
         assert card["evaluation"]["step"] <= card["training"]["schedule"]["steps_done"]
+    # the optimizer state is what an exact resume needs: kept while training, dropped once final
+    assert (d / "optimizer.safetensors").exists() == (card["status"] != "final"), card["status"]
     size = sum(f.stat().st_size for f in d.iterdir())
     assert size < 10 * 2**20, f"zoo/{card['name']} is {size / 2**20:.1f} MiB (at most 10 MiB per entry)"
 

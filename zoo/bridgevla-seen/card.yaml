@@ -6,7 +6,11 @@ suite: seen
 description: BridgeVLA-style keyframe policy at CPU scale (frozen EfficientNet-Lite0 view tower and MiniLM text
   tokens, a 4-layer 96-d fusion Transformer, 590,141 trainable parameters; docs/backbones-vla.md) trained on the
   18 seen tasks' expert demos, 20 per task
-status: training
+status: final
+status_note: the 30,000-step schedule is done at 46.7% seen (goal 80%); the seen curve rose about 0.5
+  points per 1,000 steps (37.4, 38.9, 42.2, 46.7 at 7,981, 10,314, 16,887, 30,000; unseen 27.5, 29.2, 35.0, 33.3);
+  135 of 156 seen failures at 16,887 and 122 of 144 at 30,000 are timeouts (the policy keeps moving without
+  finishing). The next entry should change the data (more demos per task) rather than the step count
 training:
   command: lexibench train policy --backbone bridgevla --suite seen --demos DEMOS --steps 30000 --lr 1e-3 --seed
     0 --zoo bridgevla-seen --threads 1 --stop-after 128 --quiet
@@ -35,10 +39,10 @@ training:
     per_task: null
     samples: 2336
     regenerate: lexibench demos collect --suite seen --per-task 20 --workers 2 --out DEMOS
-    digest: 9f24f13ec61f7d1e
+    digest: d8177f14a544e32a
   schedule:
     steps_planned: 30000
-    steps_done: 16887
+    steps_done: 30000
     batch_size: 16
     lr: 0.001
     weight_decay: 0.0001
@@ -89,8 +93,19 @@ training:
     command: lexibench train policy --backbone bridgevla --suite seen --demos DEMOS --steps 30000 --lr 1e-3 --seed
       0 --zoo bridgevla-seen --threads 2 --stop-after 85 --quiet
     demos_digest: 9f24f13ec61f7d1e
+  - start_step: 16887
+    end_step: 30000
+    wall_s: 3818.3
+    machine: 2 CPU cores, 24 GiB, x86_64 AVX512
+    device: cpu
+    threads: 2
+    commit: 0a8c712c0267
+    date: '2026-12-24T02:54:09+00:00'
+    command: lexibench train policy --backbone bridgevla --suite seen --demos DEMOS --steps 30000 --lr 1e-3 --seed
+      0 --zoo bridgevla-seen --threads 2 --stop-after 105 --quiet
+    demos_digest: d8177f14a544e32a
 evaluation:
-  step: 16887
+  step: 30000
   command: lexibench run --suite seen --backbone bridgevla --backbone-option checkpoint=zoo:bridgevla-seen --seeds
     0,1,2 --episodes 5 && lexibench run --suite unseen --backbone bridgevla --backbone-option checkpoint=zoo:bridgevla-seen
     --seeds 0,1,2 --episodes 5
@@ -104,78 +119,78 @@ evaluation:
     tasks: 26
   groups:
     unseen:
-      mean: 35.0
-      std: 7.5
+      mean: 33.33
+      std: 5.2
     seen:
-      mean: 42.22
-      std: 1.11
+      mean: 46.67
+      std: 2.94
     overall:
-      mean: 40.0
-      std: 2.04
+      mean: 42.56
+      std: 1.94
   tasks:
     close_jar:
-      mean: 33.33
-      std: 11.55
+      mean: 53.33
+      std: 23.09
     light_bulb_in:
       mean: 33.33
       std: 11.55
     open_drawer:
-      mean: 86.67
-      std: 11.55
-    place_cups:
-      mean: 0.0
-      std: 0.0
-    place_shape_in_shape_sorter:
-      mean: 53.33
-      std: 11.55
-    push_buttons:
-      mean: 6.67
-      std: 11.55
-    put_groceries_in_cupboard:
       mean: 93.33
       std: 11.55
-    reach_and_drag:
-      mean: 0.0
+    place_cups:
+      mean: 6.67
+      std: 11.55
+    place_shape_in_shape_sorter:
+      mean: 46.67
+      std: 11.55
+    push_buttons:
+      mean: 26.67
+      std: 11.55
+    put_groceries_in_cupboard:
+      mean: 100.0
       std: 0.0
+    reach_and_drag:
+      mean: 6.67
+      std: 11.55
     slide_block_to_color_target:
       mean: 33.33
       std: 11.55
     stack_blocks:
-      mean: 33.33
+      mean: 13.33
       std: 11.55
     place_wine_at_rack_location:
-      mean: 13.33
+      mean: 33.33
       std: 11.55
     sweep_to_dustpan_of_size:
-      mean: 13.33
-      std: 23.09
-    insert_onto_square_peg:
-      mean: 13.33
-      std: 11.55
-    meat_off_grill:
-      mean: 100.0
-      std: 0.0
-    put_item_in_drawer:
-      mean: 73.33
-      std: 11.55
-    put_money_in_safe:
-      mean: 53.33
-      std: 11.55
-    stack_cups:
       mean: 20.0
       std: 20.0
+    insert_onto_square_peg:
+      mean: 13.33
+      std: 23.09
+    meat_off_grill:
+      mean: 93.33
+      std: 11.55
+    put_item_in_drawer:
+      mean: 66.67
+      std: 30.55
+    put_money_in_safe:
+      mean: 80.0
+      std: 20.0
+    stack_cups:
+      mean: 20.0
+      std: 0.0
     turn_tap:
       mean: 100.0
       std: 0.0
     close_drawer:
-      mean: 53.33
-      std: 23.09
+      mean: 46.67
+      std: 11.55
     open_jar:
       mean: 0.0
       std: 0.0
     pick_up_cup:
-      mean: 86.67
-      std: 11.55
+      mean: 80.0
+      std: 0.0
     phone_on_base:
       mean: 0.0
       std: 0.0
@@ -191,11 +206,11 @@ evaluation:
     press_switch:
       mean: 100.0
       std: 0.0
-  date: '2026-12-22T02:49:58+00:00'
-  commit: 037119dd35bb-dirty
+  date: '2026-12-24T03:03:11+00:00'
+  commit: 60b3f538c673
   runs:
-  - seen-s4
-  - unseen-s4
+  - seen
+  - unseen
 history:
 - step: 7981
   date: '2026-12-20T13:14:31+00:00'
@@ -210,6 +225,11 @@ history:
   date: '2026-12-22T02:49:58+00:00'
   evaluation: unseen 35.0 ± 7.5, seen 42.2 ± 1.1, overall 40.0 ± 2.0 (seen+unseen, 3 seeds x 5 episodes)
   note: 4th stint on an AVX-512 machine (0.46-0.51 s/step undisturbed); demos digest 9f24f13ec61f7d1e
+- step: 30000
+  date: '2026-12-24T03:03:11+00:00'
+  evaluation: unseen 33.3 ± 5.2, seen 46.7 ± 2.9, overall 42.6 ± 1.9 (seen+unseen, 3 seeds x 5 episodes)
+  note: 5th stint (schedule finished) on an AVX-512 machine (0.25-0.36 s/step); demos digest d8177f14a544e32a; evaluated
+    in 7.5 min with 2 workers beside the test suite
 config:
   scene_centre:
   - 0.0
