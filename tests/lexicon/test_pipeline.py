@@ -392,8 +392,8 @@ def test_smoke_profile_builds_every_artifact_and_evaluates_both_arms(tmp_path):
     manifest = json.loads((tmp_path / "run1" / "manifest.json").read_text())
     arms = {a["name"]: a for a in manifest["config"]["arms"]}
     assert len(arms) == 2
-    lex = next(a for a in arms.values() if a["lexicon"])
-    base = next(a for a in arms.values() if not a["lexicon"])
+    lex = next(a for a in arms.values() if a["wrapper"])
+    base = next(a for a in arms.values() if not a["wrapper"])
     for path in (lex["backbone_options"]["checkpoint"], base["backbone_options"]["checkpoint"],
                  lex["wrapper_options"]["adapter"], lex["wrapper_options"]["lexicon"]):
         assert Path(path).is_dir() and str(tmp_path / "artifacts") in path
