@@ -1,0 +1,203 @@
+format: lexibench-zoo-card/1
+name: rvt2-seen
+kind: policy
+backbone: rvt2
+suite: seen
+description: RVT-2-style coarse-to-fine keyframe policy at CPU scale (3 orthographic virtual views, stage 2 in a
+  4x zoomed cube, autoregressive rotation, 846,784 parameters; docs/backbones.md) trained on the 18 seen tasks'
+  expert demos, 20 per task
+status: training
+training:
+  command: lexibench train policy --backbone rvt2 --suite seen --demos DEMOS --steps 30000 --lr 1e-3 --seed 0 --zoo
+    rvt2-seen --threads 2 --stop-after 40 --quiet
+  data:
+    suite: seen
+    tasks:
+    - close_jar
+    - light_bulb_in
+    - open_drawer
+    - place_cups
+    - place_shape_in_shape_sorter
+    - push_buttons
+    - put_groceries_in_cupboard
+    - reach_and_drag
+    - slide_block_to_color_target
+    - stack_blocks
+    - place_wine_at_rack_location
+    - sweep_to_dustpan_of_size
+    - insert_onto_square_peg
+    - meat_off_grill
+    - put_item_in_drawer
+    - put_money_in_safe
+    - stack_cups
+    - turn_tap
+    demos_per_task: 20
+    per_task: null
+    samples: 2336
+    digest: d8177f14a544e32a
+    regenerate: lexibench demos collect --suite seen --per-task 20 --workers 2 --out DEMOS
+  schedule:
+    steps_planned: 30000
+    steps_done: 13447
+    batch_size: 16
+    lr: 0.001
+    weight_decay: 0.0001
+    warmup_steps: 100
+    decay: cosine to 10% over steps_planned
+    seed: 0
+    augment: true
+  stints:
+  - start_step: 0
+    end_step: 13447
+    wall_s: 2400.8
+    machine: 2 CPU cores, 24 GiB, x86_64 AVX512
+    device: cpu
+    threads: 2
+    commit: 3f87cc1d2489
+    date: '2026-12-24T03:44:32+00:00'
+    command: lexibench train policy --backbone rvt2 --suite seen --demos DEMOS --steps 30000 --lr 1e-3 --seed 0
+      --zoo rvt2-seen --threads 2 --stop-after 40 --quiet
+    demos_digest: d8177f14a544e32a
+evaluation:
+  step: 13447
+  command: lexibench run --suite seen --backbone rvt2 --backbone-option checkpoint=zoo:rvt2-seen --seeds 0,1,2 --episodes
+    5 && lexibench run --suite unseen --backbone rvt2 --backbone-option checkpoint=zoo:rvt2-seen --seeds 0,1,2 --episodes
+    5
+  plan:
+    suite: seen+unseen
+    seeds:
+    - 0
+    - 1
+    - 2
+    episodes: 5
+    tasks: 26
+  groups:
+    unseen:
+      mean: 23.33
+      std: 3.82
+    seen:
+      mean: 29.26
+      std: 3.39
+    overall:
+      mean: 27.44
+      std: 3.11
+  tasks:
+    close_jar:
+      mean: 13.33
+      std: 11.55
+    light_bulb_in:
+      mean: 33.33
+      std: 11.55
+    open_drawer:
+      mean: 73.33
+      std: 11.55
+    place_cups:
+      mean: 0.0
+      std: 0.0
+    place_shape_in_shape_sorter:
+      mean: 13.33
+      std: 11.55
+    push_buttons:
+      mean: 13.33
+      std: 11.55
+    put_groceries_in_cupboard:
+      mean: 73.33
+      std: 11.55
+    reach_and_drag:
+      mean: 20.0
+      std: 20.0
+    slide_block_to_color_target:
+      mean: 26.67
+      std: 30.55
+    stack_blocks:
+      mean: 6.67
+      std: 11.55
+    place_wine_at_rack_location:
+      mean: 0.0
+      std: 0.0
+    sweep_to_dustpan_of_size:
+      mean: 26.67
+      std: 23.09
+    insert_onto_square_peg:
+      mean: 0.0
+      std: 0.0
+    meat_off_grill:
+      mean: 66.67
+      std: 11.55
+    put_item_in_drawer:
+      mean: 13.33
+      std: 23.09
+    put_money_in_safe:
+      mean: 40.0
+      std: 0.0
+    stack_cups:
+      mean: 20.0
+      std: 20.0
+    turn_tap:
+      mean: 86.67
+      std: 11.55
+    close_drawer:
+      mean: 40.0
+      std: 0.0
+    open_jar:
+      mean: 0.0
+      std: 0.0
+    pick_up_cup:
+      mean: 60.0
+      std: 20.0
+    phone_on_base:
+      mean: 0.0
+      std: 0.0
+    basketball_in_hoop:
+      mean: 0.0
+      std: 0.0
+    put_knife_on_chopping_board:
+      mean: 0.0
+      std: 0.0
+    lamp_on:
+      mean: 0.0
+      std: 0.0
+    press_switch:
+      mean: 86.67
+      std: 11.55
+  date: '2026-12-24T03:52:48+00:00'
+  commit: 3f87cc1d2489
+  runs:
+  - rvt2-seen
+  - rvt2-unseen
+history:
+- step: 13447
+  date: '2026-12-24T03:52:48+00:00'
+  evaluation: unseen 23.3 ± 3.8, seen 29.3 ± 3.4, overall 27.4 ± 3.1 (seen+unseen, 3 seeds x 5 episodes)
+  note: 'first stint (13,447 of 30,000 steps, 2,398 s on a 2-core AVX-512 machine beside the test suite); best rvt2
+    before: seen 12.2 at 7,000 steps (2026-12-13, outside the zoo)'
+config:
+  scene_centre:
+  - 0.0
+  - 0.0
+  - 0.3
+  scene_half: 0.45
+  num_points: 8192
+  cameras:
+  - front
+  - wrist
+  num_rotation_bins: 72
+  text_dim: 384
+  views:
+  - top
+  - front
+  - right
+  resolution: 64
+  patch: 8
+  d_model: 64
+  heads: 4
+  view_layers: 1
+  cross_layers: 2
+  feat_channels: 32
+  head_hidden: 256
+  sigma: 1.5
+  fine_resolution: 48
+  fine_patch: 6
+  zoom: 4.0
+  train_noise: 0.03
+  bin_embed: 32
