@@ -38,7 +38,7 @@ training:
     regenerate: lexibench demos collect --suite seen --per-task 20 --workers 2 --out DEMOS
   schedule:
     steps_planned: 30000
-    steps_done: 13447
+    steps_done: 22610
     batch_size: 16
     lr: 0.001
     weight_decay: 0.0001
@@ -58,8 +58,19 @@ training:
     command: lexibench train policy --backbone rvt2 --suite seen --demos DEMOS --steps 30000 --lr 1e-3 --seed 0
       --zoo rvt2-seen --threads 2 --stop-after 40 --quiet
     demos_digest: d8177f14a544e32a
+  - start_step: 13447
+    end_step: 22610
+    wall_s: 1080.7
+    machine: 2 CPU cores, 24 GiB, x86_64 AVX512
+    device: cpu
+    threads: 2
+    commit: 114476b5958f
+    date: '2026-12-24T04:12:50+00:00'
+    command: lexibench train policy --backbone rvt2 --suite seen --demos DEMOS --steps 30000 --lr 1e-3 --seed 0
+      --zoo rvt2-seen --threads 2 --stop-after 18 --quiet
+    demos_digest: d8177f14a544e32a
 evaluation:
-  step: 13447
+  step: 22610
   command: lexibench run --suite seen --backbone rvt2 --backbone-option checkpoint=zoo:rvt2-seen --seeds 0,1,2 --episodes
     5 && lexibench run --suite unseen --backbone rvt2 --backbone-option checkpoint=zoo:rvt2-seen --seeds 0,1,2 --episodes
     5
@@ -74,77 +85,77 @@ evaluation:
   groups:
     unseen:
       mean: 23.33
-      std: 3.82
+      std: 6.29
     seen:
-      mean: 29.26
-      std: 3.39
+      mean: 34.07
+      std: 0.64
     overall:
-      mean: 27.44
-      std: 3.11
+      mean: 30.77
+      std: 2.31
   tasks:
     close_jar:
       mean: 13.33
       std: 11.55
     light_bulb_in:
-      mean: 33.33
+      mean: 26.67
       std: 11.55
     open_drawer:
-      mean: 73.33
-      std: 11.55
+      mean: 86.67
+      std: 23.09
     place_cups:
+      mean: 6.67
+      std: 11.55
+    place_shape_in_shape_sorter:
+      mean: 26.67
+      std: 30.55
+    push_buttons:
       mean: 0.0
       std: 0.0
-    place_shape_in_shape_sorter:
-      mean: 13.33
-      std: 11.55
-    push_buttons:
-      mean: 13.33
-      std: 11.55
     put_groceries_in_cupboard:
       mean: 73.33
       std: 11.55
     reach_and_drag:
-      mean: 20.0
-      std: 20.0
+      mean: 13.33
+      std: 11.55
     slide_block_to_color_target:
-      mean: 26.67
-      std: 30.55
+      mean: 13.33
+      std: 11.55
     stack_blocks:
-      mean: 6.67
+      mean: 13.33
       std: 11.55
     place_wine_at_rack_location:
-      mean: 0.0
-      std: 0.0
-    sweep_to_dustpan_of_size:
       mean: 26.67
       std: 23.09
+    sweep_to_dustpan_of_size:
+      mean: 6.67
+      std: 11.55
     insert_onto_square_peg:
       mean: 0.0
       std: 0.0
     meat_off_grill:
-      mean: 66.67
+      mean: 73.33
       std: 11.55
     put_item_in_drawer:
-      mean: 13.33
-      std: 23.09
+      mean: 73.33
+      std: 30.55
     put_money_in_safe:
-      mean: 40.0
-      std: 0.0
+      mean: 66.67
+      std: 11.55
     stack_cups:
-      mean: 20.0
-      std: 20.0
+      mean: 6.67
+      std: 11.55
     turn_tap:
       mean: 86.67
       std: 11.55
     close_drawer:
-      mean: 40.0
+      mean: 0.0
       std: 0.0
     open_jar:
       mean: 0.0
       std: 0.0
     pick_up_cup:
-      mean: 60.0
-      std: 20.0
+      mean: 73.33
+      std: 30.55
     phone_on_base:
       mean: 0.0
       std: 0.0
@@ -155,22 +166,26 @@ evaluation:
       mean: 0.0
       std: 0.0
     lamp_on:
-      mean: 0.0
-      std: 0.0
+      mean: 20.0
+      std: 20.0
     press_switch:
-      mean: 86.67
+      mean: 93.33
       std: 11.55
-  date: '2026-12-24T03:52:48+00:00'
-  commit: 3f87cc1d2489
+  date: '2026-12-24T04:19:46+00:00'
+  commit: 114476b5958f
   runs:
-  - rvt2-seen
-  - rvt2-unseen
+  - rvt2-seen-2
+  - rvt2-unseen-2
 history:
 - step: 13447
   date: '2026-12-24T03:52:48+00:00'
   evaluation: unseen 23.3 ± 3.8, seen 29.3 ± 3.4, overall 27.4 ± 3.1 (seen+unseen, 3 seeds x 5 episodes)
   note: 'first stint (13,447 of 30,000 steps, 2,398 s on a 2-core AVX-512 machine beside the test suite); best rvt2
     before: seen 12.2 at 7,000 steps (2026-12-13, outside the zoo)'
+- step: 22610
+  date: '2026-12-24T04:19:46+00:00'
+  evaluation: unseen 23.3 ± 6.3, seen 34.1 ± 0.6, overall 30.8 ± 2.3 (seen+unseen, 3 seeds x 5 episodes)
+  note: second stint (13,447 -> 22,610 steps, 0.12 s/step undisturbed on a 2-core AVX-512 machine)
 config:
   scene_centre:
   - 0.0
