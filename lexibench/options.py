@@ -7,13 +7,15 @@ before any of that, an option the factory does not take or a value whose type it
 (or its default) rules out.
 
 A plugin whose factory must stay cheap to import (no torch when the plugin loads) registers a
-:func:`lazy_factory`: it imports the real factory on the first call, and its signature (what
-``inspect.signature`` and this check read) is the real factory's.
+:func:`lazy_factory` (``"package.module:Name"`` or a loader function): it imports the real
+factory on the first call, and its signature (what ``inspect.signature`` and this check read)
+is the real factory's.
 """
 from __future__ import annotations
 
 import collections.abc
 import functools
+import importlib
 import inspect
 import types
 import typing
@@ -25,16 +27,20 @@ from .errors import LexibenchError
 class LazyFactory:
     """A factory that imports its target only when called or inspected.
 
-    ``load`` takes no arguments and returns the real factory (a class or a function).
+    ``target``: ``"package.module:Name"`` (a class or function), or a function of no arguments
+    that returns the real factory.
     """
 
-    def __init__(self, load: Callable[[], Callable[..., Any]], doc: str = ""):
-        self._load = load
-        self.__doc__ = doc or None
+    def __init__(self, target: str | Callable[[], Callable[..., Any]], doc: str = ""):
+        self._target = target
+        self.__doc__ = doc  # a str, so inspect.getdoc does not fall back to this class's docstring
 
     @functools.cached_property
     def target(self) -> Callable[..., Any]:
-        return self._load()
+        if isinstance(self._target, str):
+            module, _, name = self._target.partition(":")
+            return getattr(importlib.import_module(module), name)
+        return self._target()
 
     def __call__(self, **options: Any) -> Any:
         return self.target(**options)
@@ -44,9 +50,9 @@ class LazyFactory:
         return _signature(self.target)
 
 
-def lazy_factory(load: Callable[[], Callable[..., Any]], doc: str = "") -> LazyFactory:
-    """A :class:`LazyFactory` over ``load`` (``doc``: its one-line description)."""
-    return LazyFactory(load, doc)
+def lazy_factory(target: str | Callable[[], Callable[..., Any]], doc: str = "") -> LazyFactory:
+    """A :class:`LazyFactory` over ``target`` (``doc``: its one-line description)."""
+    return LazyFactory(target, doc)
 
 
 def _signature(factory: Callable[..., Any]) -> inspect.Signature:

@@ -10,21 +10,10 @@ from lexibench.hookspecs import hookimpl
 from lexibench.options import lazy_factory
 
 
-def _simulator_class():
-    from .simulator import ManiSkillSimulator
-
-    return ManiSkillSimulator
-
-
-def _random_policy_class():
-    from .random_policy import RandomPolicy
-
-    return RandomPolicy
-
-
-make_simulator = lazy_factory(_simulator_class,
+make_simulator = lazy_factory(f"{__package__}.simulator:ManiSkillSimulator",
                               "ManiSkill3 + SAPIEN scenes; keyframes executed by mplib (screw, then RRTConnect).")
-make_random_policy = lazy_factory(_random_policy_class, "Uniform random keyframes in the workspace (the floor).")
+make_random_policy = lazy_factory(f"{__package__}.random_policy:RandomPolicy",
+                                  "Uniform random keyframes in the workspace (the floor).")
 
 
 @hookimpl

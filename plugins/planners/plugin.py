@@ -18,11 +18,6 @@ def register_planners(register):
     register("openai", _openai, "PLAN and MONITOR through an OpenAI-compatible chat-completions endpoint")
 
 
-def _planner_class(module: str, name: str):
-    """A lazy factory of planner class ``name`` in this package's ``module``."""
-    return lazy_factory(lambda: getattr(__import__(f"{__package__}.{module}", fromlist=[name]), name))
-
-
-_reference = _planner_class("reference", "ReferencePlanner")
-_privileged = _planner_class("privileged", "PrivilegedPlanner")
-_openai = _planner_class("openai_planner", "OpenAIPlanner")
+_reference = lazy_factory(f"{__package__}.reference:ReferencePlanner")
+_privileged = lazy_factory(f"{__package__}.privileged:PrivilegedPlanner")
+_openai = lazy_factory(f"{__package__}.openai_planner:OpenAIPlanner")
