@@ -25,10 +25,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
-
 from .errors import SuiteError
-from .textfile import read_yaml
 from .protocol import ArmConfig
+from .textfile import read_yaml
 
 _FILE_KEYS = {"name": str, "description": str, "backbone": str, "planner": str, "arms": list}
 _ARM_KEYS = {"name": str, "backbone": str, "backbone_options": dict, "lexicon": bool, "wrapper": str,

@@ -74,6 +74,12 @@ class ArmConfig:
         return self.wrapper is not None
 
 
+def legacy_arm_dict(arm: dict[str, Any]) -> dict[str, Any]:
+    """An arm's stored dict as manifests held it while arms also carried a ``lexicon`` flag
+    (true exactly when the arm is wrapped): what the legacy digests of runs and probes hash."""
+    return {**arm, "lexicon": arm.get("wrapper") is not None}
+
+
 @dataclass
 class RunConfig:
     """Everything that determines a run's records (and nothing that does not, like workers)."""
@@ -130,8 +136,7 @@ class RunConfig:
         """The digest this configuration had while each arm also stored a ``lexicon`` flag (true
         exactly when the arm is wrapped): a run begun then resumes under it."""
         config = self.to_dict()
-        for arm in config["arms"]:
-            arm["lexicon"] = arm.get("wrapper") is not None
+        config["arms"] = [legacy_arm_dict(a) for a in config["arms"]]
         return _sha256(config)
 
     def plan(self) -> list[EpisodeKey]:

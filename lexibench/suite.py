@@ -29,10 +29,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-
 from .errors import SuiteError
-from .textfile import read_yaml
 from .interfaces import TaskSpec
+from .textfile import read_yaml
 
 #: seen: policies train on it; unseen: policy-unseen (evaluation only); extra: a task that
 #: only feeds the AtomAction dataset (the lexicon's extra coverage), never a policy's table.

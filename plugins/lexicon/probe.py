@@ -178,8 +178,10 @@ class ProbeConfig:
 
     def legacy_digest(self) -> str:
         """The digest while arms also stored a ``lexicon`` flag (a probe begun then resumes)."""
+        from lexibench.protocol import legacy_arm_dict
+
         d = self.to_dict()
-        d["arm"] = {**d["arm"], "lexicon": d["arm"].get("wrapper") is not None}
+        d["arm"] = legacy_arm_dict(d["arm"])
         return _sha256(d)
 
 
@@ -280,7 +282,7 @@ def probe(config: ProbeConfig, run_dir: str | Path, registry=None, progress=None
     unknown = [t for t in config.tasks if t not in {s.name for s in suite.tasks}]
     if unknown:
         raise LexibenchError(f"suite {suite.name} has no task {', '.join(unknown)}")
-    arm = ArmConfig(**{k: v for k, v in config.arm.items() if k != "lexicon"})
+    arm = ArmConfig(**config.arm)
     store = RunStore(run_dir)
     done = {r["key"] for r in store.existing_records(config.to_dict(), config.digest(), (config.legacy_digest(),))}
     sim = registry.build("simulator", suite.simulator, **{**suite.simulator_options, **config.simulator_options})
