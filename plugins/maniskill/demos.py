@@ -223,16 +223,18 @@ def _str_list(ds: Any) -> list[str]:
     return [x.decode() if isinstance(x, bytes) else str(x) for x in ds[()]]
 
 
-def load_demos(path: str | Path) -> list[Demo]:
+def load_demos(path: str | Path, env_trajectory: bool = False) -> list[Demo]:
     """Read demos from a task's ``.h5`` (or its ``.json`` sidecar), or every task file in
-    a directory (sorted by name)."""
+    a directory (sorted by name). ManiSkill's per-step fields (:attr:`Demo.env_trajectory`)
+    are read only with ``env_trajectory``: training, the dataset build and the probe use the
+    keyframe data and the dense state alone."""
     import h5py
 
     path = Path(path)
     if path.is_dir():
         out: list[Demo] = []
         for p in sorted(path.glob("*.h5")):
-            out.extend(load_demos(p))
+            out.extend(load_demos(p, env_trajectory))
         return out
     if path.suffix == ".json":
         path = path.with_suffix(".h5")
@@ -255,7 +257,7 @@ def load_demos(path: str | Path) -> list[Demo]:
                 actions={k: acts[k][()] for k in acts},
                 observations={cam: {kind: views[cam][kind][()] for kind in views[cam]} for cam in views},
                 proprio={k: g["proprio"][k][()] for k in g["proprio"]} if "proprio" in g else {},
-                env_trajectory=read_group(g),
+                env_trajectory=read_group(g) if env_trajectory else None,
             ))
     return demos
 

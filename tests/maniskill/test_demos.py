@@ -41,7 +41,7 @@ def test_demo_files_round_trip(tmp_path):
     demos[1].env_trajectory = _env_trajectory(30)
     path = write_demos(tmp_path / "pick_cube.h5", demos, env_info={"env_id": "LexiPickCube-v1"})
     for source in (path, path.with_suffix(".json"), tmp_path):
-        back = load_demos(source)
+        back = load_demos(source, env_trajectory=True)
         assert len(back) == 2
         for a, b in zip(demos, back):
             assert (a.task, a.sim_task, a.env_seed, a.instruction, a.variation, a.success) == \
@@ -116,7 +116,7 @@ def test_collect_writes_real_demos(tmp_path):
                                       "--out", str(out)], catch_exceptions=False)
     assert result.exit_code == 0, result.output
     assert "pick_cube" in result.output
-    demos = load_demos(out / "pick_cube.h5")
+    demos = load_demos(out / "pick_cube.h5", env_trajectory=True)
     assert len(demos) == 2
     side = json.loads((out / "pick_cube.json").read_text())
     # failed attempts (if any) are retried on further seeds; only successes are kept
@@ -170,7 +170,7 @@ def test_demo_files_written_before_the_maniskill_fields_still_load(tmp_path):
     with h5py.File(path, "a") as f:
         f.move("traj_0/keyframe_actions", "traj_0/actions")
         f.move("traj_0/keyframe_obs", "traj_0/obs")
-    (back,) = load_demos(path)
+    (back,) = load_demos(path, env_trajectory=True)
     np.testing.assert_array_equal(back.actions["position"], _demo(1).actions["position"])
     np.testing.assert_array_equal(back.observations["front"]["rgb"], _demo(1).observations["front"]["rgb"])
     assert back.env_trajectory is None
