@@ -41,6 +41,13 @@ def _default_demos() -> str:
 @click.option("--wording", type=click.Choice(["planner", "label"]), default="planner", show_default=True,
               help="With --subtask-codes: subtask instructions as the reference planner words them (its eight "
                    "description styles, one drawn per sample and step) or as '<label> the <object>'.")
+@click.option("--segments", type=click.Choice(["scheduled", "keyframe"]), default="scheduled", show_default=True,
+              help="With --subtask-codes: which subtask conditions each keyframe: the one the scheduler holds "
+                   "when it is chosen at evaluation (replayed on the demo; codes retrieved where the subtask "
+                   "began) or the keyframe's own phase.")
+@click.option("--scheduler-option", "scheduler_options", multiple=True, metavar="KEY=VALUE",
+              help="With --segments scheduled: a scheduler setting of the evaluation arm to replay "
+                   "(e.g. heartbeat_keyframes=1; repeatable).")
 @click.option("--batch-size", type=click.IntRange(min=1), default=16, show_default=True)
 @click.option("--lr", type=click.FloatRange(min=0, min_open=True), default=5e-4, show_default=True)
 @click.option("--seed", type=int, default=0, show_default=True, help="Sample order, augmentation and init seed.")
@@ -61,8 +68,8 @@ def _default_demos() -> str:
                    "the whole model fine-tunes at --lr.")
 @click.option("--quiet", is_flag=True, help="No progress bar.")
 def train_policy(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, resume, subtask_codes,
-                 lexicon_dir, codes_file, subtask_only, adapter_dir, wording, batch_size, lr, seed, no_augment,
-                 options, threads, device, stop_after, zoo_entry, init_from, quiet):
+                 lexicon_dir, codes_file, subtask_only, adapter_dir, wording, segments, scheduler_options, batch_size,
+                 lr, seed, no_augment, options, threads, device, stop_after, zoo_entry, init_from, quiet):
     """Train a keyframe backbone on the suite's demos (resumable; checkpoints in safetensors)."""
     from lexibench.cli import input_error, parse_options
     from lexibench.errors import LexibenchError
@@ -71,14 +78,16 @@ def train_policy(backbone, suite_name, demos_dir, per_task, steps, minutes, out_
         _train(backbone, suite_name, demos_dir or _default_demos(), per_task, steps, minutes, out_dir, resume,
                subtask_codes, lexicon_dir, codes_file, subtask_only, adapter_dir, wording, batch_size, lr, seed,
                not no_augment, parse_options(options), threads, quiet, device=device, stop_after=stop_after,
-               zoo_entry=zoo_entry, init_from=init_from)
+               zoo_entry=zoo_entry, init_from=init_from, segments=segments,
+               scheduler_options=parse_options(scheduler_options))
     except LexibenchError as exc:
         raise input_error(exc) from None
 
 
 def _train(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, resume, subtask_codes, lexicon_dir,
            codes_file, subtask_only, adapter_dir, wording, batch_size, lr, seed, augment, overrides, threads, quiet,
-           device="cpu", stop_after=None, zoo_entry=None, init_from=None):
+           device="cpu", stop_after=None, zoo_entry=None, init_from=None, segments="scheduled",
+           scheduler_options=None):
     from dataclasses import asdict, fields, replace
 
     import torch
@@ -104,6 +113,8 @@ def _train(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, r
         raise LexibenchError("--adapter retrieves the codes: it goes with neither --codes nor --subtask-only")
     if adapter_dir and wording != "planner":
         raise LexibenchError("--adapter retrieves codes for the planner's wording: drop --wording label")
+    if scheduler_options and not subtask_codes:
+        raise LexibenchError("--scheduler-option shapes the subtask segments: it goes with --subtask-codes")
     if zoo_entry is not None:
         if out_dir is not None:
             raise LexibenchError("--zoo NAME trains into zoo/NAME: drop --out")
@@ -148,6 +159,8 @@ def _train(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, r
     # the codes come from the plugin that provides them (the lexicon's); a missing or corrupt
     # adapter/lexicon fails here, before minutes of sample building
     codes = code_conditioning() if subtask_codes else None
+    if codes is not None:
+        scheduler_options = codes.check_segments(segments, scheduler_options or {})
     opened = codes.open_retrieval(adapter_dir, lexicon_dir) if adapter_dir else None
     files, missing = demo_files(demos_dir, [t.name for t in suite.tasks])
     log = (lambda s: None) if quiet else click.echo
@@ -171,13 +184,15 @@ def _train(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, r
     if subtask_codes:
         conditioning, injector = codes.training_conditioning(
             samples, adapter_dir=adapter_dir, lexicon_dir=lexicon_dir, codes_file=codes_file,
-            subtask_only=subtask_only, wording=wording, log=log, opened=opened)
+            subtask_only=subtask_only, wording=wording, log=log, opened=opened, segments=segments,
+            scheduler_options=scheduler_options)
     ident = json.dumps({**({"init_from": str(init_from)} if init_from else {}),
                         "samples": samples.meta.get("key"), "config": cfg.to_dict(),
                         "injector": asdict(injector) if injector else None, "seed": seed, "batch": batch_size,
                         "lr": lr, "augment": augment, "codes": Path(codes_file).name if codes_file else None,
                         "adapter": str(adapter_dir) if adapter_dir else None,
-                        "wording": wording if subtask_codes else None},
+                        "wording": wording if subtask_codes else None,
+                        **({"segments": segments, "scheduler": scheduler_options} if subtask_codes else {})},
                        sort_keys=True)
     digest = hashlib.sha256(ident.encode()).hexdigest()[:10]
     out = Path(out_dir) if out_dir else policies_dir(backbone) / f"{suite.name}-{digest}"
@@ -188,6 +203,8 @@ def _train(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, r
                        "subtask_codes": bool(subtask_codes), "subtask_only": bool(subtask_only),
                        "adapter": str(adapter_dir) if adapter_dir else None,
                        "wording": wording if subtask_codes else None,
+                       "segments": segments if subtask_codes else None,
+                       "scheduler_options": scheduler_options if subtask_codes else None,
                        "missing_tasks": missing}}
     log(f"training {backbone} on {len(samples)} samples ({len(samples.tasks)} tasks) -> {out}")
     start_step = int(read_meta(out)["train"]["step"]) if resume and (out / "checkpoint.json").exists() else 0

@@ -7,8 +7,11 @@ provider is any object with
 
 - ``open_retrieval(adapter_dir, lexicon_dir)``: open (and so validate) a frozen adapter and
   lexicon before samples are built, returning what ``training_conditioning`` takes as ``opened``;
+- ``check_segments(segments, scheduler_options)``: validate a segmentation (``scheduled`` or
+  ``keyframe``) and the scheduler settings it replays, returning the options to record;
 - ``training_conditioning(samples, *, adapter_dir, lexicon_dir, codes_file, subtask_only,
-  wording, log, opened)``: ``(Conditioning, InjectorConfig)`` for a :class:`~.samples.SampleSet`.
+  wording, log, opened, segments, scheduler_options)``: ``(Conditioning, InjectorConfig)``
+  for a :class:`~.samples.SampleSet`.
 """
 
 from __future__ import annotations

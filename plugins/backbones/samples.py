@@ -371,19 +371,35 @@ class Conditioning:
     detail_index: np.ndarray | None = None  # (S, K, N_d)
     global_codebook: np.ndarray | None = None  # (K_g, d_c)
     detail_codebook: np.ndarray | None = None  # (K_d, d_c)
+    #: (S,) the row of the sample at which each sample's subtask became active (the scheduler's
+    #: segmentation, ``lexicon.segmentation``); None: every keyframe is its own segment
+    segment_start: np.ndarray | None = None
+    #: (S,) the demo phase whose subtask conditions each sample under that segmentation
+    segment_step: np.ndarray | None = None
 
 
-def history_indices(samples: SampleSet, max_history: int) -> np.ndarray:
-    """(S, max_history) indices of the same demo's earlier samples (causal; -1 pads)."""
+def history_indices(samples: SampleSet, max_history: int, segment_start: np.ndarray | None = None) -> np.ndarray:
+    """(S, max_history) indices of the same demo's earlier samples (causal; -1 pads).
+
+    With ``segment_start`` (see :class:`Conditioning`) the history holds one row per earlier
+    segment (its first sample), as the wrapper's code history holds one code per earlier
+    retrieval; rows of one segment share it."""
     out = np.full((len(samples), max_history), -1, dtype=np.int64)
     order = np.lexsort((samples.keyframe, samples.demo_id))
     start = 0
     for i in range(1, len(order) + 1):
         if i == len(order) or samples.demo_id[order[i]] != samples.demo_id[order[start]]:
             group = order[start:i]
-            for j, s in enumerate(group):
-                prev = group[max(0, j - max_history):j]
-                out[s, :len(prev)] = prev
+            if segment_start is not None:
+                starts = [int(s) for s in group if int(segment_start[s]) == int(s)]
+                for s in group:
+                    prev = [r for r in starts if samples.keyframe[r] < samples.keyframe[segment_start[s]]]
+                    prev = prev[max(0, len(prev) - max_history):]
+                    out[s, :len(prev)] = prev
+            else:
+                for j, s in enumerate(group):
+                    prev = group[max(0, j - max_history):j]
+                    out[s, :len(prev)] = prev
             start = i
     return out
 

@@ -272,7 +272,8 @@ def train(name: str, samples: SampleSet, config: Any, out_dir: str | Path, optio
         log(f"initialised from {init_from} (step {base_step})")
     if hasattr(model, "bind_samples"):  # models with a per-sample memory bank (bridgevla_pp)
         model.bind_samples(samples)
-    history = history_indices(samples, conditioning.max_history) if conditioning is not None else None
+    history = (history_indices(samples, conditioning.max_history, conditioning.segment_start)
+               if conditioning is not None else None)
     meta_base = {
         "backbone": name, "config": model.config.to_dict(),
         "injector": asdict(injector) if injector is not None else None,

@@ -23,6 +23,12 @@ cannot. They come either from
   codewords, no noise), or
 - ``load_codes_file``: an ``.npz`` with ``global_codes`` (S, d_c) and ``detail_codes``
   (S, N_d, d_c) in the sample set's order and its ``key`` (precomputed codes).
+
+Which subtask a keyframe is conditioned on follows the scheduler (``segments="scheduled"``,
+:func:`segment_samples`, the default): the step the scheduler would hold when that keyframe
+is chosen, its codes retrieved at the keyframe where the step became active, and the code
+history one code per earlier segment, as at evaluation (:mod:`.segmentation`).
+``segments="keyframe"`` gives every keyframe its own phase.
 """
 
 from __future__ import annotations
@@ -45,6 +51,57 @@ def subtask_conditioning(samples: SampleSet, max_history: int = 25) -> Condition
     from lexibench_plugins.backbones.language import encode
 
     return Conditioning(subtask_embeddings=encode(samples.subtasks), max_history=max_history)
+
+
+def segment_samples(samples: SampleSet, cond: Conditioning, demos: list[Any], segments: str = "scheduled",
+                    scheduler_options: dict[str, Any] | None = None) -> Conditioning:
+    """Set ``cond.segment_step`` / ``cond.segment_start`` from the scheduler replayed on each
+    demo (:func:`.segmentation.demo_segments` with ``SchedulerConfig.from_options(scheduler_options)``);
+    ``segments="keyframe"`` leaves both unset (each keyframe its own phase)."""
+    from .scheduler import SchedulerConfig
+    from .segmentation import demo_segments, segment_starts
+
+    check_segments(segments, scheduler_options or {})
+    if segments == "keyframe":
+        return cond
+    used = sorted({int(i) for i in samples.demo_id})
+    per_demo = dict(zip(used, demo_segments([demos[i] for i in used], segments,
+                                            config=SchedulerConfig.from_options(scheduler_options or {}))))
+    row_of = {(int(i), int(k)): r for r, (i, k) in enumerate(zip(samples.demo_id, samples.keyframe))}
+    step = np.zeros(len(samples), np.int64)
+    start = np.zeros(len(samples), np.int64)
+    for r, (i, k) in enumerate(zip(samples.demo_id, samples.keyframe)):
+        steps = per_demo[int(i)]
+        step[r] = steps[min(int(k), len(steps) - 1)]
+        first = int(segment_starts(steps)[min(int(k), len(steps) - 1)])
+        start[r] = row_of.get((int(i), first), r)
+    cond.segment_step, cond.segment_start = step, start
+    return cond
+
+
+def check_segments(segments: str, scheduler_options: dict[str, Any]) -> dict[str, Any]:
+    """The scheduler options a segmentation replays, validated (LexibenchError on an unknown
+    key or a bad value; none go with ``keyframe``)."""
+    from .scheduler import SchedulerConfig
+    from .segmentation import SEGMENTS, known_scheduler_options
+
+    if segments not in SEGMENTS:
+        raise LexibenchError(f"segments must be one of {', '.join(SEGMENTS)}, not {segments!r}")
+    if segments == "keyframe" and scheduler_options:
+        raise LexibenchError("scheduler options shape the scheduled segments: drop them with --segments keyframe")
+    SchedulerConfig.from_options(known_scheduler_options(scheduler_options))  # a bad value fails here
+    return dict(scheduler_options)
+
+
+def label_wording(samples: SampleSet, cond: Conditioning) -> Conditioning:
+    """Under a segmentation (:func:`segment_samples`), each sample's subtask in the label
+    wording: its held step's own "<label> the <object>" (``samples.subtasks``)."""
+    if cond.segment_step is None:
+        return cond  # each sample's own subtask_id
+    row_of = {(int(i), int(k)): r for r, (i, k) in enumerate(zip(samples.demo_id, samples.keyframe))}
+    cond.subtask_choice = np.asarray([[samples.subtask_id[row_of.get((int(i), int(j)), r)]]
+                                      for r, (i, j) in enumerate(zip(samples.demo_id, cond.segment_step))], np.int64)
+    return cond
 
 
 def load_codes_file(path: str | Path, samples: SampleSet, cond: Conditioning) -> Conditioning:
@@ -97,7 +154,8 @@ def lexicon_conditioning(samples: SampleSet, lexicon_dir: str | Path, cond: Cond
     lex = FrozenLexicon.load(lexicon_dir)
     norm = _normalizer(lex)
     demos = demos if demos is not None else sample_demos(samples)
-    segs = [segment_inputs(demos[int(i)], int(k), norm) for i, k in zip(samples.demo_id, samples.keyframe)]
+    phases = cond.segment_step if cond.segment_step is not None else samples.keyframe  # the conditioned step
+    segs = [segment_inputs(demos[int(i)], int(k), norm) for i, k in zip(samples.demo_id, phases)]
     g_all, d_all = [], []
     for i in range(0, len(segs), batch_size):
         chunk = segs[i:i + batch_size]
@@ -134,7 +192,8 @@ def planner_wording(samples: SampleSet, cond: Conditioning, demos: list[Any] | N
     texts: list[str] = []
     where: dict[str, int] = {}
     choice = np.zeros((len(samples), len(STYLES)), np.int64)
-    for row, (i, k) in enumerate(zip(samples.demo_id, samples.keyframe)):
+    phases = cond.segment_step if cond.segment_step is not None else samples.keyframe  # the conditioned step
+    for row, (i, k) in enumerate(zip(samples.demo_id, phases)):
         i, k = int(i), int(k)
         if i not in per_demo:
             d = demos[i]
@@ -209,6 +268,8 @@ def retrieved_conditioning(samples: SampleSet, adapter_dir: str | Path, cond: Co
         ident = json.dumps({"samples": samples.meta.get("key"), "adapter": _weights_digest(adapter_dir),
                             "lexicon": _weights_digest(lexicon_dir), "texts": list(texts),
                             "choice": cond.subtask_choice.tolist(), "global": bool(model.config.use_global),
+                            **({"segment_start": cond.segment_start.tolist()} if cond.segment_start is not None
+                               else {}),
                             "detail": bool(model.config.use_detail)}, sort_keys=True)
         cached = Path(cache_dir) / f"retrieved-{hashlib.sha256(ident.encode()).hexdigest()[:16]}.npz"
         hit = _read_cached_indices(cached, s, k)
@@ -217,8 +278,11 @@ def retrieved_conditioning(samples: SampleSet, adapter_dir: str | Path, cond: Co
             return _attach_indices(cond, lex, *hit)
     gi = np.zeros((s, k), np.int64) if model.config.use_global else None
     di = np.zeros((s, k, model.config.num_detail_codes), np.int64) if model.config.use_detail else None
-    for start in range(0, s, batch_size):
-        rows = np.arange(start, min(s, start + batch_size))
+    # one retrieval per segment, from its first sample's observation (a held subtask keeps its codes)
+    first = cond.segment_start if cond.segment_start is not None else np.arange(s)
+    heads = np.unique(first)
+    for start in range(0, len(heads), batch_size):
+        rows = heads[start:start + batch_size]
         views = [(demos[int(samples.demo_id[r])].observations, int(samples.keyframe[r])) for r in rows]
         images = [{cam: obs[cam]["rgb"][k] for cam in model.config.cameras if cam in obs} for obs, k in views]
         visual = retriever.visual_tokens(images)
@@ -228,7 +292,11 @@ def retrieved_conditioning(samples: SampleSet, adapter_dir: str | Path, cond: Co
                 gi[rows, j] = g.numpy()
             if di is not None:
                 di[rows, j] = d.numpy()
-        log(f"  retrieved codes of {rows[-1] + 1}/{s} samples")
+        log(f"  retrieved codes of {min(len(heads), start + batch_size)}/{len(heads)} segments")
+    if gi is not None:
+        gi = gi[first]
+    if di is not None:
+        di = di[first]
     if cached is not None:
         atomic.save_npz(cached, **{name: a for name, a in (("global_index", gi), ("detail_index", di))
                                    if a is not None})
@@ -280,25 +348,35 @@ def default_lexicon_dir(variant: str = "default") -> Path:
 def training_conditioning(samples: SampleSet, *, adapter_dir: str | Path | None = None,
                           lexicon_dir: str | Path | None = None, codes_file: str | Path | None = None,
                           subtask_only: bool = False, wording: str = "planner", log: Any = None,
-                          opened: Any = None) -> tuple[Conditioning, Any]:
+                          opened: Any = None, segments: str = "scheduled",
+                          scheduler_options: dict[str, Any] | None = None,
+                          cache_dir: str | Path | None = None) -> tuple[Conditioning, Any]:
     """``(Conditioning, InjectorConfig)`` of ``train policy --subtask-codes`` for ``samples``:
     codes retrieved by a frozen adapter (``adapter_dir``, the paper's protocol), precomputed
     (``codes_file``), none (``subtask_only``), or the frozen VQAA encoder's codes of each
-    demo segment (teacher-forced)."""
+    demo segment (teacher-forced). ``segments`` / ``scheduler_options``: which subtask each
+    keyframe is conditioned on (:func:`segment_samples`); ``cache_dir``: where retrieved codes
+    are kept (default ``<artifacts>/cache/retrieved-codes``)."""
     from lexibench_plugins.backbones.injector import InjectorConfig
     from lexibench_plugins.backbones.samples import artifacts_root
 
     log = log or (lambda line: None)
     conditioning = subtask_conditioning(samples)
     encoded = not (adapter_dir or subtask_only or codes_file)  # VQAA codes of the demo segments
-    demos = sample_demos(samples) if wording == "planner" or encoded else None  # read once
+    scheduled = segments != "keyframe"
+    demos = sample_demos(samples) if wording == "planner" or encoded or scheduled else None  # read once
+    if codes_file and scheduled:
+        raise LexibenchError("precomputed codes (--codes) are per keyframe: pass --segments keyframe with them")
+    segment_samples(samples, conditioning, demos, segments, scheduler_options)
     if adapter_dir:  # words the subtasks as the planner does, then retrieves their codes
         conditioning = retrieved_conditioning(samples, adapter_dir, conditioning, lexicon_dir, log=log,
-                                              demos=demos, cache_dir=artifacts_root() / "cache" / "retrieved-codes",
-                                              opened=opened)
+                                              demos=demos, opened=opened,
+                                              cache_dir=cache_dir or artifacts_root() / "cache" / "retrieved-codes")
     else:
         if wording == "planner":
             planner_wording(samples, conditioning, demos)
+        else:
+            label_wording(samples, conditioning)
         if codes_file:
             conditioning = load_codes_file(codes_file, samples, conditioning)
         elif encoded:

@@ -54,6 +54,9 @@ MARKER = "DONE.json"
 CODEBOOK_VARIANT_OPTION = "codebook_variant"
 LIBRARY_SUITE = "atomaction"
 SEEN_SUITE = "seen"
+#: Which subtask each training keyframe is conditioned on: the default scheduler's replay on
+#: the demo (``lexicon.segmentation``), as the arms' default scheduler holds it at evaluation.
+SEGMENTS = "scheduled"
 
 Progress = Callable[[str], None]
 
@@ -380,7 +383,8 @@ class Pipeline:
                   "codebook": self.codebook_step(variant).key if kind == "codes" else None,
                   # codes retrieved by the adapter, subtasks in the planner's wording (the paper's protocol)
                   "adapter": self.adapter_step(variant).key if kind == "codes" else None,
-                  "wording": "planner" if kind != "base" else None}
+                  "wording": "planner" if kind != "base" else None,
+                  "segments": SEGMENTS if kind != "base" else None}
         label = f"policy {self.backbone} {kind}" + (f" {variant}" if kind == "codes" else "")
         return Step("policy", inputs, self.root, label)
 
@@ -394,9 +398,7 @@ class Pipeline:
         def build(out: Path) -> dict[str, Any]:
             import torch
 
-            from lexibench_plugins.lexicon.codes import (planner_wording, retrieved_conditioning,
-                                                           subtask_conditioning)
-            from lexibench_plugins.backbones.injector import InjectorConfig
+            from lexibench_plugins.lexicon.codes import training_conditioning
             from lexibench_plugins.backbones.language import encode
             from lexibench_plugins.backbones.samples import build_samples, demo_files
             from lexibench_plugins.backbones.training import TrainOptions, train
@@ -415,18 +417,14 @@ class Pipeline:
             lang = encode(samples.instructions, cache / "text-embeddings.npz")
             injector, conditioning = None, None
             if kind != "base":
-                conditioning = subtask_conditioning(samples)
-                if kind == "codes":  # words the subtasks as the planner does, then retrieves their codes
-                    conditioning = retrieved_conditioning(samples, adapter_dir, conditioning, lexicon_dir,
-                                                          cache_dir=self.root / "cache" / "retrieved-codes")
+                # subtasks in the planner's wording over the scheduler's segments; for ``codes`` the
+                # adapter retrieves their codes at each segment's first keyframe (the paper's protocol)
+                conditioning, injector = training_conditioning(
+                    samples, adapter_dir=adapter_dir if kind == "codes" else None, lexicon_dir=lexicon_dir,
+                    subtask_only=kind == "subtask", wording="planner", segments=SEGMENTS,
+                    cache_dir=self.root / "cache" / "retrieved-codes")
+                if kind == "codes":
                     write_sample_codes(samples, conditioning, out / "codes.npz")
-                else:
-                    conditioning = planner_wording(samples, conditioning)
-                g, d = conditioning.global_codes, conditioning.detail_codes
-                dim = int(g.shape[-1]) if g is not None else (int(d.shape[-1]) if d is not None else 1)
-                injector = InjectorConfig(code_dim=dim, num_detail=int(d.shape[1]) if d is not None else 1,
-                                          use_global=g is not None, use_history=g is not None,
-                                          use_detail=d is not None)
             # the same schedule for every arm: warm-up a tenth of the budget (the default 100 steps
             # would swallow a smoke budget whole)
             opts = TrainOptions(steps=p.policy_steps, batch_size=p.policy_batch_size, seed=p.policy_seed,
@@ -438,6 +436,7 @@ class Pipeline:
                                "subtask_codes": kind != "base", "subtask_only": kind == "subtask",
                                "lexicon": str(lexicon_dir) if lexicon_dir else None,
                                "adapter": str(adapter_dir) if adapter_dir else None, "wording": "planner",
+                               "segments": SEGMENTS if kind != "base" else None,
                                "profile": p.name,
                                "missing_tasks": [str(m) for m in missing]}}
             self.progress(f"[pipeline]   training {self.backbone} ({kind}) on {len(samples)} samples of "

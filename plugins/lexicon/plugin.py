@@ -29,6 +29,7 @@ def register_commands(cli):
     __import__("lexibench_plugins.lexicon.dataset.commands_segment", fromlist=["attach"]).attach(cli)  # dataset segment-eval
     __import__("lexibench_plugins.lexicon.commands_adapter", fromlist=["attach"]).attach(cli)  # train adapter
     __import__("lexibench_plugins.lexicon.code_measures", fromlist=["attach"]).attach(cli)  # analyze codes
+    __import__("lexibench_plugins.lexicon.segmentation", fromlist=["attach"]).attach(cli)  # analyze segments
     from .probe import probe_cmd, probe_table_cmd  # the diagnostic probe: `probe`, `probe-table`
 
     cli.add_command(probe_cmd)
