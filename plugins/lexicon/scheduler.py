@@ -16,8 +16,15 @@ applied decision, target, reason), so an episode record can be read like a trans
 
 Limits (paper defaults, :class:`SchedulerConfig`): 25 planner calls (PLAN and MONITOR
 together) per episode, 4 replans (more become CONTINUE), more than 4 retries of one step
-switch the decomposition prior and advance past it, at most 2 extensions and 10 planned
-segments; an empty or blocked extension disables further monitoring.
+switch the decomposition prior and advance past it, at most 2 extensions; an empty or blocked
+extension disables further monitoring.
+
+Deviation (planned segments): the paper caps a plan at 10 segments; here each PLAN reply
+holds at most 25 steps (``max_segments``), so every reference plan of the task library (the
+longest: stack_blocks with 4 blocks, 23 steps) is planned in one reply. With 10 per reply a
+plan is cut, and on each cut's final step only prolonged execution or inactivity trigger the
+extension, which costs 2 to 4 keyframes the suites' 25-keyframe budget does not have;
+``max_segments: 10`` restores the paper's cap.
 
 Deviation (keyframe granularity): the observation carries no joint velocities between
 keyframes (the motion planner stops the arm at every keyframe), so "joint speed" is the
@@ -62,7 +69,7 @@ class SchedulerConfig:
     max_replans: int = 4
     max_retries: int = 4  # more than this many retries of one step: switch prior and advance
     max_extensions: int = 2
-    max_segments: int = 10  # planned steps per PLAN reply (the initial plan and each extension)
+    max_segments: int = 25  # planned steps per PLAN reply (the paper: 10; see the module docstring)
     monitoring: bool = True  # False: a single pass over the plan, no MONITOR (the w/o-planner arm)
 
     @classmethod

@@ -250,9 +250,10 @@ def test_extend_on_a_middle_step_is_next():
     assert entry.decision == "NEXT" and sched.active_index == 1
 
 
-def test_extensions_limited_to_two_of_at_most_ten_segments_each_then_monitoring_off():
+def test_extensions_limited_to_two_of_at_most_max_segments_each_then_monitoring_off():
     ext = steps(*["place"] * 12)
-    sched, planner, obs = started(plan=("lift",), decisions=["EXTEND"] * 3, extra_plans=[ext, ext, ext])
+    sched, planner, obs = started(plan=("lift",), decisions=["EXTEND"] * 3, extra_plans=[ext, ext, ext],
+                                  config=SchedulerConfig(max_segments=10))
     for _ in range(5):
         entry = sched.after_keyframe(obs())
     assert entry.decision == "EXTEND" and len(sched.plan) == 11  # 10 of the 12 steps: one reply's cap
@@ -273,9 +274,11 @@ def test_extensions_limited_to_two_of_at_most_ten_segments_each_then_monitoring_
     assert len(planner.monitor_calls) == n
 
 
-def test_the_initial_plan_is_cut_at_ten_segments():
-    sched, planner, obs = started(plan=tuple(["approach", "grasp"] * 7))
+def test_the_initial_plan_is_cut_at_max_segments():
+    sched, planner, obs = started(plan=tuple(["approach", "grasp"] * 7), config=SchedulerConfig(max_segments=10))
     assert len(sched.plan) == 10
+    sched, planner, obs = started(plan=tuple(["approach", "grasp"] * 14))
+    assert len(sched.plan) == 25 == SchedulerConfig().max_segments
 
 
 def test_the_longest_library_plan_is_planned_in_full_within_the_call_budget():
@@ -285,7 +288,7 @@ def test_the_longest_library_plan_is_planned_in_full_within_the_call_budget():
     (prolonged execution: 5 keyframes on the final step when the arm keeps moving)."""
     plan = [Subtask(instruction=f"step {i}", action="approach", object="cube") for i in range(23)]
     planner = ScriptedPlanner([plan, plan[10:], plan[20:]], ["NEXT"] * 40)
-    sched = Scheduler(planner, SchedulerConfig(heartbeat_keyframes=1))
+    sched = Scheduler(planner, SchedulerConfig(heartbeat_keyframes=1, max_segments=10))  # the paper's cap
     obs = Obs()
     sched.start("stack the blocks", obs(move=False))
     keyframes = 0
@@ -295,6 +298,32 @@ def test_the_longest_library_plan_is_planned_in_full_within_the_call_budget():
     assert [s.instruction for s in sched.plan] == [s.instruction for s in plan]
     assert sched.completed() == list(range(22)) and sched.calls <= 25
     assert keyframes == 22 + 2 * 4  # each of the 2 extensions costs 4 keyframes on its final step
+    # the default cap plans it in one reply: one keyframe per step, no extension
+    planner = ScriptedPlanner([plan], ["NEXT"] * 40)
+    sched = Scheduler(planner, SchedulerConfig(heartbeat_keyframes=1))
+    sched.start("stack the blocks", obs(move=False))
+    keyframes = 0
+    while sched.active_index < 22 and keyframes < 40:
+        sched.after_keyframe(obs())
+        keyframes += 1
+    assert keyframes == 22 and sched.calls == 23 <= SchedulerConfig().max_calls
+
+
+def test_every_library_plan_fits_one_reply_and_the_keyframe_budget():
+    from lexibench.suite import resolve_suite
+    from lexibench_plugins.maniskill import tasks as library
+    from lexibench_plugins.maniskill.tasks import place_cups, push_buttons, stack_blocks
+
+    library.load_all()
+    # the scene-dependent plans at their largest scenes (n blocks, cups, buttons); a slide is 3 steps
+    longest = {"StackBlocks-v1": len(stack_blocks.PHASES) + (1 + len(stack_blocks.PHASES)) * (4 - 1),
+               "PlaceCups-v1": len(place_cups.PHASES) + (1 + len(place_cups.PHASES)) * (place_cups.PlaceCupsEnv.N_CUPS - 1),
+               "PushButtons-v1": 2 * push_buttons.PushButtonsEnv.NUM_BUTTONS, "SlideBlockToColorTarget-v1": 3}
+    lengths = {name: longest[name] if callable(t.phases) else len(t.phases) for name, t in library.TASKS.items()}
+    assert max(lengths.values()) == 23 <= SchedulerConfig().max_segments
+    for suite in ("seen", "unseen", "atomaction", "rlbench26"):
+        for t in resolve_suite(suite).tasks:  # one keyframe per step fits every task's keyframe budget
+            assert lengths[t.sim_task] <= t.max_keyframes, (suite, t.name)
 
 
 def test_empty_extension_disables_monitoring():
