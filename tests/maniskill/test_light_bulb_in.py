@@ -1,4 +1,4 @@
-"""light_bulb_in (the mechanisms2 family, docs/tasks/mechanisms2.md).
+"""light_bulb_in (the bulbs-doors family, docs/tasks/bulbs-doors.md).
 
 It is checked as those of test_family_mechanisms.py are (expert and phase
 predicates, doing nothing, drops after the lift and the transfer, rendering on CPU),

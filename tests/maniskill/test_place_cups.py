@@ -1,4 +1,4 @@
-"""The "transport2" family (place_cups): the expert succeeds and its phase predicates
+"""The "cups" family (place_cups): the expert succeeds and its phase predicates
 hold after each keyframe, doing nothing fails, a dropped cup fails its lift/transfer
 predicate and the success predicate, and the task's objects render in the front camera."""
 

@@ -11,7 +11,7 @@ Deviations from RLBench: RLBench's door is a full-height room door with a lever 
 here it is a 20 x 20 cm cabinet door (the Panda reaches horizontal poses only below about
 0.2 m), and the bar's top is free so it can be grasped from above: the swing is then a
 turn of the downward-pointing hand about a vertical line, which the screw planner follows
-(the earlier horizontal-grasp attempt failed, see docs/tasks/mechanisms2.md).
+(the earlier horizontal-grasp attempt failed, see docs/tasks/bulbs-doors.md).
 
 **Randomizations**
 - the cabinet's bottom centre: x uniform in [0.16, 0.2], y uniform in [-0.06, 0.06],

@@ -12,7 +12,7 @@ pointing down, with its fingers closing along the door plane. Swinging the door 
 a turn of a downward-pointing hand about a vertical line, which the Panda's last joint
 (+-166 degrees) and the screw planner follow along the arc. (The containers family's
 earlier door attempt grasped a bar horizontally and had to pitch and yaw the wrist at
-once, which the screw planner refused; see docs/tasks/mechanisms2.md.)
+once, which the screw planner refused; see docs/tasks/bulbs-doors.md.)
 
 Frame convention: the articulation root is the cabinet's bottom centre; its front face
 is the root's -x side (the robot's side when the cabinet faces it). The door's joint

@@ -1,4 +1,4 @@
-"""Shared parts of the light-bulb task (mechanisms2 family, docs/tasks/mechanisms2.md).
+"""Shared parts of the light-bulb task (bulbs-doors family, docs/tasks/bulbs-doors.md).
 
 A light bulb is an actor whose frame is at its glass sphere's centre: a sphere of
 ``sphere_radius`` and, below it, a cylindrical base (radius ``base_radius``, half length
