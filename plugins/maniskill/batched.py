@@ -47,6 +47,7 @@ from lexibench.interfaces import EpisodeContext, ExecutionStatus, KeyframeAction
 
 from .execution import (CLOSED, GRIPPER_STEPS, OPEN, SETTLE_STEPS, ExecutionResult, KeyframeExecutor, _within,
                         pose_error)
+from .observations import as_numpy
 from .state import ARM_DOF, STATE_FIELDS, empty_trajectory, split_state
 
 #: One control command: the arm's joint targets (7,) and the gripper action (OPEN/CLOSED).
@@ -157,7 +158,7 @@ def run_lockstep(programs: Sequence[Generator[Command, None, ProgramOutcome] | N
 
 def _slot(struct: Any, scene: int) -> int | None:
     """The index into ``struct._objs`` of sub-scene ``scene`` (None: not in that sub-scene)."""
-    idxs = np.asarray(_np(struct._scene_idxs)).reshape(-1)
+    idxs = np.asarray(as_numpy(struct._scene_idxs)).reshape(-1)
     hits = np.nonzero(idxs == scene)[0]
     return int(hits[0]) if len(hits) else None
 
@@ -244,7 +245,7 @@ class ScenePlanner(KeyframeExecutor):
         from mani_skill.examples.motionplanning.panda.motionplanner import PandaArmMotionPlanningSolver
 
         self.batched_env = env
-        raw = _np(env.agent.robot.pose.raw_pose)
+        raw = as_numpy(env.agent.robot.pose.raw_pose)
         self.solver = PandaArmMotionPlanningSolver(
             env, debug=False, vis=False, base_pose=sapien.Pose(raw[0, :3], raw[0, 3:7]),
             visualize_target_grasp_pose=False, print_env_info=False,
@@ -267,15 +268,15 @@ class ScenePlanner(KeyframeExecutor):
         """Plan for sub-scene ``index`` from now on."""
         self.index = int(index)
         self.env = _EnvAt(self.batched_env, self.index)
-        raw = _np(self.batched_env.agent.robot.pose.raw_pose)
+        raw = as_numpy(self.batched_env.agent.robot.pose.raw_pose)
         row = raw[self.index if raw.shape[0] > 1 else 0]
         self.planner.set_base_pose(np.asarray(row[:7], dtype=np.float64))
 
     def _qpos(self) -> np.ndarray:
-        return _np(self.robot.get_qpos())[self.index].astype(np.float64)
+        return as_numpy(self.robot.get_qpos())[self.index].astype(np.float64)
 
     def tcp_pose(self) -> tuple[np.ndarray, np.ndarray]:
-        raw = _np(self.batched_env.agent.tcp.pose.raw_pose)[self.index].astype(np.float64)
+        raw = as_numpy(self.batched_env.agent.tcp.pose.raw_pose)[self.index].astype(np.float64)
         return raw[:3], raw[3:7]
 
     def _touching_gripper(self, obj: Any) -> bool:
@@ -287,7 +288,7 @@ class ScenePlanner(KeyframeExecutor):
         for link in self._gripper_links:
             key = (id(link), key_base)
             if key not in self.contacts:
-                f = _np(scene.get_pairwise_contact_forces(link, struct)).reshape(-1, 3)
+                f = as_numpy(scene.get_pairwise_contact_forces(link, struct)).reshape(-1, 3)
                 self.contacts[key] = np.abs(f).max(axis=1) > 1e-6
             hit = self.contacts[key]
             if bool(hit[self.index if len(hit) > 1 else 0]):
@@ -367,7 +368,7 @@ class BatchedKeyframeExecutor:
 
     def reset(self) -> None:
         """Call after resetting the sub-scenes: gripper states and hold commands from the robot."""
-        qpos = _np(self.env.agent.robot.get_qpos()).astype(np.float64)
+        qpos = as_numpy(self.env.agent.robot.get_qpos()).astype(np.float64)
         for i in range(self.num_envs):
             # as KeyframeExecutor.reset: fingers wider than half-way count as open
             self.grippers[i] = OPEN if float(np.mean(qpos[i, ARM_DOF:ARM_DOF + 2])) > 0.02 else CLOSED
@@ -427,7 +428,7 @@ class BatchedKeyframeExecutor:
                             for a, g in commands])
             env.step(torch.as_tensor(act, dtype=torch.float32, device=device))
             self.planner._contacts_current = True
-            self._tcp = _np(env.agent.tcp.pose.raw_pose).astype(np.float64)
+            self._tcp = as_numpy(env.agent.tcp.pose.raw_pose).astype(np.float64)
             if self.reader is not None:
                 flat = self.reader.read_all([g == CLOSED for _, g in commands])
                 for i in range(n):
@@ -488,8 +489,8 @@ def slice_obs(raw: Any, index: int) -> Any:
 
 def proprio_at(env: Any, index: int, gripper_open: bool, keyframe_index: int) -> dict[str, Any]:
     """:func:`.observations.proprio` for sub-scene ``index`` (same keys and dtypes)."""
-    qpos = _np(env.agent.robot.get_qpos())[index]
-    raw = _np(env.agent.tcp.pose.raw_pose)[index]
+    qpos = as_numpy(env.agent.robot.get_qpos())[index]
+    raw = as_numpy(env.agent.tcp.pose.raw_pose)[index]
     return {
         "gripper_open": bool(gripper_open),
         "finger_positions": qpos[7:9].astype(np.float32),
@@ -502,7 +503,7 @@ def proprio_at(env: Any, index: int, gripper_open: bool, keyframe_index: int) ->
 
 def success_all(env: Any) -> np.ndarray:
     """The task's success predicate for every sub-scene, (N,) bool."""
-    return _np(env.evaluate()["success"]).reshape(-1).astype(bool)
+    return as_numpy(env.evaluate()["success"]).reshape(-1).astype(bool)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -554,7 +555,3 @@ class PerEpisodeBatch(Policy):
     def close(self) -> None:
         for p in [self.single, *self.copies]:
             p.close()
-
-
-def _np(x: Any) -> np.ndarray:
-    return x.detach().cpu().numpy() if hasattr(x, "detach") else np.asarray(x)

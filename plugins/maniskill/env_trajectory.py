@@ -20,20 +20,20 @@ from typing import Any, Mapping
 
 import numpy as np
 
-#: The env kwargs lexibench builds every ManiSkill env with (``simulator._build``) that
-#: matter to a replay; cameras and render settings only change what is rendered.
-REPLAY_ENV_KWARGS = {"control_mode": "pd_joint_pos", "robot_uids": "panda", "obs_mode": "none",
-                     "reward_mode": "none", "sim_backend": "physx_cpu"}
+from .observations import as_numpy
+
+#: The env kwargs lexibench builds every ManiSkill env with (``simulator._build`` adds the
+#: observation mode, the backends, the env count and the task's own kwargs).
+BUILD_KWARGS = {"control_mode": "pd_joint_pos", "robot_uids": "panda",
+                # keyframe episodes are judged by evaluate(); dense rewards would cost ~0.3 ms a step
+                "reward_mode": "none"}
+#: What a replay of a recorded episode builds its env with: the kwargs that matter to the
+#: physics; cameras and render settings only change what is rendered.
+REPLAY_ENV_KWARGS = {**BUILD_KWARGS, "obs_mode": "none", "sim_backend": "physx_cpu"}
 
 #: ``reset_kwargs`` options of every recorded episode: the simulator rebuilds the scene at
 #: each reset (``fresh_scene``), and a replay must build the same scene from the same seed.
 RESET_OPTIONS = {"reconfigure": True}
-
-
-def _numpy(x: Any) -> np.ndarray:
-    if hasattr(x, "detach"):
-        x = x.detach().cpu().numpy()
-    return np.asarray(x)
 
 
 def _state_row(state: Mapping[str, Any]) -> dict[str, Any]:
@@ -43,7 +43,7 @@ def _state_row(state: Mapping[str, Any]) -> dict[str, Any]:
         if isinstance(value, Mapping):
             out[key] = _state_row(value)
         else:
-            arr = _numpy(value).astype(np.float32)
+            arr = as_numpy(value).astype(np.float32)
             out[key] = arr[0] if arr.ndim > 1 else arr
     return out
 
@@ -73,8 +73,8 @@ class EnvTrajectory:
         """One control step: the action sent and what ``env.step`` returned."""
         _obs, _reward, terminated, _truncated, info = step_return
         self.actions.append(np.asarray(action, dtype=np.float32).copy())
-        self.terminated.append(bool(_numpy(terminated).reshape(-1)[0]))
-        self.success.append(bool(_numpy(info.get("success", False)).reshape(-1)[0]))
+        self.terminated.append(bool(as_numpy(terminated).reshape(-1)[0]))
+        self.success.append(bool(as_numpy(info.get("success", False)).reshape(-1)[0]))
         self.states.append(_state_row(self.env.unwrapped.get_state_dict()))
 
     def arrays(self) -> dict[str, Any] | None:

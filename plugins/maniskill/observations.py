@@ -123,7 +123,8 @@ def robot_segmentation_ids(env: Any) -> np.ndarray:
     return np.array(sorted(ids), dtype=np.int32)
 
 
-def _np(x: Any) -> np.ndarray:
+def as_numpy(x: Any) -> np.ndarray:
+    """A ManiSkill value (a torch tensor on any device, or array-like) as a numpy array."""
     return x.detach().cpu().numpy() if hasattr(x, "detach") else np.asarray(x)
 
 
@@ -139,13 +140,13 @@ def camera_images(obs: Mapping[str, Any], cameras: Sequence[str]) -> dict[str, d
         data = obs["sensor_data"][name]
         param = obs["sensor_param"][name]
         extrinsic = np.eye(4, dtype=np.float32)
-        extrinsic[:3, :] = _np(param["extrinsic_cv"])[0]
+        extrinsic[:3, :] = as_numpy(param["extrinsic_cv"])[0]
         out[name] = {
-            "rgb": np.ascontiguousarray(_np(data["rgb"])[0], dtype=np.uint8),
+            "rgb": np.ascontiguousarray(as_numpy(data["rgb"])[0], dtype=np.uint8),
             # ManiSkill encodes depth as int16 millimetres.
-            "depth": _np(data["depth"])[0, ..., 0].astype(np.float32) / 1000.0,
-            "segmentation": _np(data["segmentation"])[0, ..., 0].astype(np.int32),
-            "intrinsic": _np(param["intrinsic_cv"])[0].astype(np.float32),
+            "depth": as_numpy(data["depth"])[0, ..., 0].astype(np.float32) / 1000.0,
+            "segmentation": as_numpy(data["segmentation"])[0, ..., 0].astype(np.int32),
+            "intrinsic": as_numpy(param["intrinsic_cv"])[0].astype(np.float32),
             "extrinsic": extrinsic,
         }
     return out
@@ -186,8 +187,8 @@ def fused_point_cloud(images: Mapping[str, Mapping[str, np.ndarray]], bounds: Se
 
 def proprio(env: Any, gripper_open: bool, keyframe_index: int) -> dict[str, Any]:
     """What a real robot also knows: gripper command, finger and arm joints, TCP pose."""
-    qpos = _np(env.agent.robot.get_qpos())[0]
-    raw = _np(env.agent.tcp.pose.raw_pose)[0]
+    qpos = as_numpy(env.agent.robot.get_qpos())[0]
+    raw = as_numpy(env.agent.tcp.pose.raw_pose)[0]
     return {
         "gripper_open": bool(gripper_open),
         "finger_positions": qpos[7:9].astype(np.float32),

@@ -17,7 +17,8 @@ import numpy as np
 from lexibench.errors import LexibenchError
 from lexibench.interfaces import ExecutionStatus, KeyframeAction, Observation, Simulator, StepResult, TaskSpec
 
-from .observations import DEFAULT_WORKSPACE_BOUNDS, validate_camera_names
+from .env_trajectory import BUILD_KWARGS
+from .observations import DEFAULT_WORKSPACE_BOUNDS, as_numpy, validate_camera_names
 
 # Never let ManiSkill prompt for (or start) an asset download inside a worker.
 os.environ.setdefault("MS_SKIP_ASSET_DOWNLOAD_PROMPT", "1")
@@ -220,14 +221,11 @@ class ManiSkillSimulator(Simulator):
         gpu = self.sim_backend == "gpu"
         kwargs = {
             **spec.default_kwargs,
+            **BUILD_KWARGS,
             "obs_mode": OBS_MODE,
-            "control_mode": "pd_joint_pos",
             "sim_backend": "physx_cuda" if gpu else "physx_cpu",
             "render_backend": "sapien_cuda" if gpu else "cpu",
-            "robot_uids": "panda",
             "num_envs": int(num_envs),
-            # Keyframe episodes are judged by evaluate(); dense rewards would cost ~0.3 ms a step.
-            "reward_mode": "none",
             **dict(ms_task.make_kwargs),
         }
         # Built like ManiSkill's registry does (EnvSpec.make: the class with its default
@@ -285,7 +283,7 @@ class ManiSkillSimulator(Simulator):
             result = self._current.executor.execute(action)  # renders nothing while stepping
         else:
             result = self._execute_sampled(action)
-        success = bool(_np(env.evaluate()["success"]).reshape(-1)[0])
+        success = bool(as_numpy(env.evaluate()["success"]).reshape(-1)[0])
         self._keyframe += 1
         t0 = time.perf_counter()
         obs = self.observe(last_status=result.status)
@@ -407,7 +405,7 @@ class ManiSkillSimulator(Simulator):
             for obj in env._hidden_objects:
                 obj.hide_visual()
         self.frames_rendered += 1
-        return np.ascontiguousarray(_np(image)[0, ..., :3], dtype=np.uint8)
+        return np.ascontiguousarray(as_numpy(image)[0, ..., :3], dtype=np.uint8)
 
     def set_frame_sink(self, sink) -> None:
         """Give ``sink`` a frame every :attr:`video_every` physics steps of each keyframe."""
@@ -522,10 +520,6 @@ class ManiSkillSimulator(Simulator):
             "workspace_bounds": self.workspace_bounds.tolist(),
             "record_state": self.record_state,
         }
-
-
-def _np(x: Any) -> np.ndarray:
-    return x.detach().cpu().numpy() if hasattr(x, "detach") else np.asarray(x)
 
 
 _VIDEO_SUBCLASSES: dict[tuple, type] = {}
