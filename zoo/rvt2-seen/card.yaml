@@ -6,7 +6,15 @@ suite: seen
 description: RVT-2-style coarse-to-fine keyframe policy at CPU scale (3 orthographic virtual views, stage 2 in a
   4x zoomed cube, autoregressive rotation, 846,784 parameters; docs/backbones.md) trained on the 18 seen tasks'
   expert demos, 20 per task
-status: training
+status: final
+status_note: 'plateau, final at step 22,610: the schedule was trained on to 30,000 steps (22,610 -> 22,750 ->
+  30,000, 3,219 s on a 2-core AVX2 machine) and measured on the same plan at seen 34.44 ± 3.33 (93/270) and unseen
+  19.17 ± 2.89 (23/120), no gain over step 22,610 (seen 92/270, unseen 28/120), so the entry keeps the weights of
+  step 22,610 and its optimizer state is dropped. Curve (seen / unseen): 29.3 / 23.3 at 13,447, 34.1 / 23.3 at
+  22,610, 34.4 / 19.2 at 30,000. What limits it: at 30,000, 158 of the 177 seen failures are timeouts (the
+  policy keeps moving without finishing; 19 unreachable poses), and unseen failures are 57 timeouts and 40
+  unreachable poses. More steps of this recipe do not help; the next rvt2 entry should change the data (demos
+  per task, docs/results.md) or the model'
 training:
   command: lexibench train policy --backbone rvt2 --suite seen --demos DEMOS --steps 30000 --lr 1e-3 --seed 0 --zoo
     rvt2-seen --threads 2 --stop-after 40 --quiet
@@ -186,6 +194,11 @@ history:
   date: '2026-12-24T04:19:46+00:00'
   evaluation: unseen 23.3 ± 6.3, seen 34.1 ± 0.6, overall 30.8 ± 2.3 (seen+unseen, 3 seeds x 5 episodes)
   note: second stint (13,447 -> 22,610 steps, 0.12 s/step undisturbed on a 2-core AVX-512 machine)
+- step: 30000
+  date: '2026-12-25T01:00:09+00:00'
+  evaluation: unseen 19.2 ± 2.9, seen 34.4 ± 3.3, overall 29.7 (seen+unseen, 3 seeds x 5 episodes)
+  note: 'third stint (22,610 -> 30,000 steps, the schedule''s end; 0.25 s/step undisturbed on a 2-core AVX2
+    machine; demos digest d541080dfa90c303): no gain, weights not kept (the entry stays at step 22,610)'
 config:
   scene_centre:
   - 0.0
