@@ -15,8 +15,10 @@ demos needs more demos, augmentation or steps.
 
 With ``--checkpoint DIR`` it trains nothing: it loads a ``lexibench train policy`` checkpoint
 and reports the same measures, per task too, on the samples of ``--tasks`` (default: every
-task with a demo file in ``--demos``; the checkpoint trained on all of them, so this is its
-fit, not generalisation), e.g. to see which head of an under-performing policy is short:
+task with a demo file in ``--demos``): ``train`` over the demos it trained on (the first
+``--per-task`` of each file, all when it was trained without one) and ``held_out`` over the
+rest of the file (``--held-out H``: its last H demos), e.g. to see which head of an
+under-performing policy is short, or how fit on held-out demos grows with demos per task:
 
     .venv/bin/python benchmarks/diagnose_fit.py --checkpoint CKPT --demos DEMOS
 """
@@ -77,7 +79,9 @@ def main() -> None:
     ap.add_argument("--demos", required=True, help="directory of <task>.h5 demo files")
     ap.add_argument("--tasks", nargs="+", help="tasks to use [default with --checkpoint: every demo file]")
     ap.add_argument("--checkpoint", help="evaluate this trained checkpoint instead of training")
-    ap.add_argument("--held-out", type=int, default=4, help="last demos of each task kept out of training")
+    ap.add_argument("--held-out", type=int, default=None,
+                    help="last demos of each task kept out of training [default 4; with --checkpoint: every "
+                         "demo it did not train on]")
     ap.add_argument("--steps", type=int, default=1000)
     ap.add_argument("--batch-size", type=int, default=16)
     ap.add_argument("--lr", type=float, default=1e-3)
@@ -121,16 +125,31 @@ def main() -> None:
     samples = build_samples(files, cfg.cameras, cfg.num_points, None, cache, print)
     lang = encode(samples.instructions)
     if args.checkpoint:
+        # the checkpoint trained on the first ``per_task`` demos of each file: the rest are held out
+        per_task = meta["train"].get("per_task")
+        trained, held = np.ones(len(samples), dtype=bool), np.zeros(len(samples), dtype=bool)
+        for t in np.unique(samples.task_id):
+            demos = np.unique(samples.demo_id[samples.task_id == t])
+            if per_task:
+                trained &= ~np.isin(samples.demo_id, demos[per_task:])
+            if args.held_out:
+                held |= np.isin(samples.demo_id, demos[-args.held_out:])
+        held = held if args.held_out else ~trained
+        if (held & trained).any():
+            raise SystemExit(f"the last {args.held_out} demos of a task overlap the {per_task} it trained on")
         row = {"checkpoint": args.checkpoint, "backbone": meta["backbone"], "step": meta["train"]["step"],
-               "train": evaluate(model, samples, np.arange(len(samples)), lang, per_task=True)}
+               "per_task": per_task,
+               "train": evaluate(model, samples, np.where(trained)[0], lang, per_task=True),
+               "held_out": evaluate(model, samples, np.where(held)[0], lang, per_task=True) if held.any() else None}
         print(json.dumps(row, indent=1))
         if args.json:
             write_json(args.json, args, cfg, [row])
         return
+    held_out = 4 if args.held_out is None else args.held_out
     held = np.zeros(len(samples), dtype=bool)
-    for t in np.unique(samples.task_id) if args.held_out else []:
+    for t in np.unique(samples.task_id) if held_out else []:
         demos = np.unique(samples.demo_id[samples.task_id == t])
-        held |= np.isin(samples.demo_id, demos[-args.held_out:])
+        held |= np.isin(samples.demo_id, demos[-held_out:])
     train_idx, test_idx = np.where(~held)[0], np.where(held)[0]
     print(f"{len(samples)} samples: {len(train_idx)} train, {len(test_idx)} held out")
     torch.manual_seed(0)
