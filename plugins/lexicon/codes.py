@@ -65,16 +65,17 @@ def segment_samples(samples: SampleSet, cond: Conditioning, demos: list[Any], se
     if segments == "keyframe":
         return cond
     used = sorted({int(i) for i in samples.demo_id})
-    per_demo = dict(zip(used, demo_segments([demos[i] for i in used], segments,
-                                            config=SchedulerConfig.from_options(scheduler_options or {}))))
+    segs = demo_segments([demos[i] for i in used], segments,
+                         config=SchedulerConfig.from_options(scheduler_options or {}))
+    per_demo = {i: (steps, segment_starts(steps)) for i, steps in zip(used, segs)}  # (step, segment start) per keyframe
     row_of = {(int(i), int(k)): r for r, (i, k) in enumerate(zip(samples.demo_id, samples.keyframe))}
     step = np.zeros(len(samples), np.int64)
     start = np.zeros(len(samples), np.int64)
     for r, (i, k) in enumerate(zip(samples.demo_id, samples.keyframe)):
-        steps = per_demo[int(i)]
-        step[r] = steps[min(int(k), len(steps) - 1)]
-        first = int(segment_starts(steps)[min(int(k), len(steps) - 1)])
-        start[r] = row_of.get((int(i), first), r)
+        steps, starts = per_demo[int(i)]
+        j = min(int(k), len(steps) - 1)
+        step[r] = steps[j]
+        start[r] = row_of.get((int(i), int(starts[j])), r)
     cond.segment_step, cond.segment_start = step, start
     return cond
 
