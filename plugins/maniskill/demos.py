@@ -36,7 +36,13 @@ so ManiSkill's tools read them (``python -m lexibench_plugins.maniskill.replay``
     ``max_episode_steps``) and ``episodes``: one entry per kept demo (ManiSkill's
     ``episode_id``, ``episode_seed``, ``reset_kwargs``, ``control_mode``, ``elapsed_steps``;
     the ``traj_<i>`` group, env seed, instruction, variation, success, keyframes), plus the
-    attempt and success counts of the collection.
+    attempt and success counts of the collection, its failed attempts (by attempt index) and
+    ``collection``: the settings that decide a demo's content besides its seed (suite,
+    observations, simulator overrides), which a later collection must share to reuse it.
+
+:func:`collect` runs jobs of :data:`CHUNK` attempts in worker processes, each written as a
+part file (``.parts/<task>/<start>-<stop>.h5``, same layout, plus ``start``, ``stop`` and
+``indices`` in its sidecar), and assembles a task's file from its parts by HDF5 group copies.
 
 :func:`load_demos` reads them back (files written before the ManiSkill fields, with
 ``actions/`` and ``obs/`` holding the keyframe data, too).
@@ -304,6 +310,15 @@ def demo_set_digest(paths: str | Path | Sequence[str | Path]) -> str:
 
 
 # -- collection ----------------------------------------------------------------------
+#: Attempts per job a parallel collection hands a worker. Tasks differ ~10x in cost per
+#: demo, so whole tasks per worker leave one worker idle at the end; jobs of this many
+#: attempts keep both busy, and each job's demos are on disk (``.parts/``) when it returns.
+CHUNK = 10
+
+#: Where a collection keeps the finished jobs of tasks it has not assembled yet.
+PARTS_DIR = ".parts"
+
+
 @dataclass
 class TaskCollection:
     """What collecting one task produced."""
@@ -320,6 +335,8 @@ class TaskCollection:
     path: str = ""
     error: str | None = None
     failures: list[dict[str, Any]] = field(default_factory=list)
+    #: attempts taken over from an earlier (interrupted or smaller) collection into the same folder
+    reused: int = 0
 
     @property
     def success_rate(self) -> float:
@@ -327,42 +344,51 @@ class TaskCollection:
         return self.successes / self.attempts if self.attempts else 0.0
 
 
+def _attempt(sim: Any, suite_name: str, task: Any, index: int, observations: bool
+             ) -> tuple[Demo | None, dict[str, Any] | None]:
+    """Run ``task``'s expert on its ``index``-th demo seed: (demo, None) on success, else
+    (None, failure record)."""
+    from .experts.runner import run_expert_episode
+
+    seed = demo_env_seed(suite_name, task.name, index)
+    variation = _variation(seed, 1 + len(task.variations))
+    ep = run_expert_episode(sim, task, seed, task.instruction_for(variation), max_keyframes=task.max_keyframes,
+                            keep_observations=observations)
+    if ep.success:
+        return demo_from_episode(ep, task, variation), None
+    return None, {"index": index, "env_seed": seed, "statuses": ep.statuses, "error": ep.error,
+                  "phases": [kf.phase for kf in ep.keyframes]}
+
+
+def _env_info(task: Any, max_steps: int) -> dict[str, Any]:
+    from .tasks import get_task
+
+    ms = get_task(task.sim_task)
+    return {"env_id": ms.env_id, "env_kwargs": {**REPLAY_ENV_KWARGS, **ms.make_kwargs}, "max_episode_steps": max_steps}
+
+
 def collect_task(sim: Any, suite_name: str, task: Any, per_task: int, out_dir: Path,
                  max_attempts: int | None = None, observations: bool = True) -> TaskCollection:
     """Run ``task``'s expert on fresh seeds until ``per_task`` successes (or the cap) and
-    write the kept demos."""
-    from .experts.runner import run_expert_episode
-
+    write the kept demos (one process, no reuse: what :func:`collect` does per task)."""
     cap = max_attempts if max_attempts is not None else DEFAULT_ATTEMPTS_PER_DEMO * per_task
     res = TaskCollection(task=task.name, sim_task=task.sim_task, requested=per_task)
     t0 = time.perf_counter()
     demos: list[Demo] = []
-    index = 0
-    while len(demos) < per_task and index < cap:
-        seed = demo_env_seed(suite_name, task.name, index)
-        variation = _variation(seed, 1 + len(task.variations))
-        instruction = task.instruction_for(variation)
-        ep = run_expert_episode(sim, task, seed, instruction, max_keyframes=task.max_keyframes,
-                                keep_observations=observations)
-        index += 1
+    while len(demos) < per_task and res.attempts < cap:
+        demo, failure = _attempt(sim, suite_name, task, res.attempts, observations)
         res.attempts += 1
-        if ep.success:
-            res.successes += 1
-            demos.append(demo_from_episode(ep, task, variation))
+        if demo is not None:
+            demos.append(demo)
         else:
-            res.failures.append({"env_seed": seed, "statuses": ep.statuses, "error": ep.error,
-                                 "phases": [kf.phase for kf in ep.keyframes]})
-    res.kept = len(demos)
+            res.failures.append(failure)
+    res.successes = res.kept = len(demos)
     res.seconds = time.perf_counter() - t0
     if demos:
         res.mean_keyframes = float(np.mean([len(d.keyframe_ends) for d in demos]))
         res.mean_steps = float(np.mean([d.num_steps for d in demos]))
-    from .tasks import get_task
-
-    ms = get_task(task.sim_task)
     path = write_demos(out_dir / f"{task.name}.h5", demos,
-                       env_info={"env_id": ms.env_id, "env_kwargs": {**REPLAY_ENV_KWARGS, **ms.make_kwargs},
-                                 "max_episode_steps": max((d.num_steps for d in demos), default=0)},
+                       env_info=_env_info(task, max((d.num_steps for d in demos), default=0)),
                        extra={"suite": suite_name, "task": task.name, "sim_task": task.sim_task,
                               "requested": per_task, "attempts": res.attempts, "successes": res.successes,
                               "expert_success_rate": res.success_rate, "failures": res.failures})
@@ -370,60 +396,307 @@ def collect_task(sim: Any, suite_name: str, task: Any, per_task: int, out_dir: P
     return res
 
 
-def _collect_worker(args: tuple) -> list[TaskCollection]:
-    """Worker entry point: build the suite's simulator once, collect the given tasks."""
-    suite_path, task_names, per_task, out_dir, max_attempts, observations, sim_options = args
+# The worker side of a parallel collection: the suite's simulator, built once per process.
+_WORKER: dict[str, Any] = {}
+
+
+def _init_worker(suite_ref: str, observations: bool, sim_options: dict[str, Any]) -> None:
+    import atexit
+
     from lexibench.plugins import get_registry
     from lexibench.suite import resolve_suite
 
-    suite = resolve_suite(suite_path)
+    suite = resolve_suite(suite_ref)
     options = {**suite.simulator_options, **(sim_options or {})}
     if suite.simulator == "maniskill":  # the files hold the episodes in ManiSkill's format too
         options["record_env_trajectory"] = True
     sim = get_registry().build("simulator", suite.simulator, **options)
-    out = []
-    try:
-        for name in task_names:
-            task = suite.task(name)
-            try:
-                out.append(collect_task(sim, suite.name, task, per_task, Path(out_dir), max_attempts, observations))
-            except Exception as exc:  # one broken task (e.g. unavailable) must not lose the others
-                out.append(TaskCollection(task=task.name, sim_task=task.sim_task, requested=per_task,
-                                          error=f"{type(exc).__name__}: {exc}"))
-    finally:
+    _WORKER.update(suite=suite, sim=sim, observations=observations)
+    atexit.register(_close_worker)
+
+
+def _close_worker() -> None:
+    sim = _WORKER.pop("sim", None)
+    if sim is not None:
         sim.close()
-    return out
+
+
+def _run_job(job: tuple[str, int, int, str, dict[str, Any]]) -> dict[str, Any]:
+    """Attempts ``start .. stop - 1`` of one task, written as a part file; returns its summary."""
+    name, start, stop, part, key = job
+    suite = _WORKER["suite"]
+    task = suite.task(name)
+    t0 = time.perf_counter()
+    demos, indices, failures, raised = [], [], [], []
+    for index in range(start, stop):
+        try:
+            demo, failure = _attempt(_WORKER["sim"], suite.name, task, index, _WORKER["observations"])
+        except Exception as exc:  # e.g. a scene that cannot be built: this attempt fails, not the task
+            error = f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}"
+            demo, failure = None, {"index": index, "env_seed": demo_env_seed(suite.name, name, index),
+                                   "statuses": [], "error": error, "phases": []}
+            raised.append(error)
+        if demo is not None:
+            demos.append(demo)
+            indices.append(index)
+        else:
+            failures.append(failure)
+    if len(raised) == stop - start:  # every attempt raised: the task is broken (e.g. unavailable)
+        return {"task": name, "start": start, "stop": stop, "error": raised[0]}
+    seconds = time.perf_counter() - t0
+    write_demos(part, demos, extra={"collection": key, "task": name, "start": start, "stop": stop,
+                                    "indices": indices, "failures": failures, "seconds": seconds})
+    return {"task": name, "start": start, "stop": stop, "seconds": seconds}
+
+
+class _Inline:
+    """A one-process stand-in for the worker pool (``--workers 1``)."""
+
+    def submit(self, fn: Any, *args: Any) -> Any:
+        from concurrent.futures import Future
+
+        fut: Future = Future()
+        fut.set_result(fn(*args))
+        return fut
+
+
+@dataclass
+class _Source:
+    """Finished attempts ``start .. stop - 1`` of a task in one file: its kept demos by
+    attempt index (the file's ``traj_<i>`` group) and its failure records."""
+
+    path: Path
+    start: int
+    stop: int
+    demos: dict[int, str]
+    failures: dict[int, dict[str, Any]]
+    seconds: float = 0.0
+
+
+def _read_source(h5: Path, key: dict[str, Any], suite_name: str, task: str) -> _Source | None:
+    """A part file, or a finished task file of an earlier collection with the same settings
+    (``key``); None when ``h5`` is not one."""
+    side = h5.with_suffix(".json")
+    try:
+        meta = json.loads(side.read_text())
+    except (OSError, ValueError):
+        return None
+    if not h5.is_file() or meta.get("collection") != key or meta.get("task") != task:
+        return None
+    episodes = meta.get("episodes", [])
+    if "indices" in meta:  # a part
+        start, stop, indices = int(meta["start"]), int(meta["stop"]), [int(i) for i in meta["indices"]]
+    else:  # a finished file: its demos' seeds give their attempt indices
+        start, stop = 0, int(meta.get("attempts", 0))
+        index_of = {demo_env_seed(suite_name, task, i): i for i in range(stop)}
+        indices = [index_of.get(int(e["env_seed"]), -1) for e in episodes]
+    if len(indices) != len(episodes) or any(not start <= i < stop for i in indices):
+        return None
+    try:
+        failures = {int(f["index"]): f for f in meta.get("failures", [])}
+    except (KeyError, TypeError, ValueError):
+        return None
+    if sorted([*indices, *failures]) != list(range(start, stop)):
+        return None
+    return _Source(h5, start, stop, {i: e["traj"] for i, e in zip(indices, episodes)}, failures,
+                   float(meta.get("seconds", 0.0)))
+
+
+@dataclass
+class _TaskState:
+    """The scheduler's view of one task."""
+
+    task: Any
+    per_task: int
+    cap: int
+    sources: list[_Source] = field(default_factory=list)
+    next_index: int = 0
+    pending: int = 0
+    seconds: float = 0.0
+    reused: int = 0
+    error: str | None = None
+
+    def outcomes(self) -> tuple[list[tuple[int, _Source, str]], dict[int, dict[str, Any]], int]:
+        """(kept demos in attempt order, failures, attempts): the first ``per_task`` successes
+        of the finished attempts 0, 1, ... (so a collection in parts, resumed or extended,
+        keeps what one uninterrupted run would)."""
+        demos: dict[int, tuple[_Source, str]] = {}
+        failures: dict[int, dict[str, Any]] = {}
+        for s in self.sources:
+            demos.update({i: (s, g) for i, g in s.demos.items()})
+            failures.update(s.failures)
+        kept, fails, index = [], {}, 0
+        while len(kept) < self.per_task and (index in demos or index in failures):
+            if index in demos:
+                kept.append((index, *demos[index]))
+            else:
+                fails[index] = failures[index]
+            index += 1
+        return kept, fails, index
+
+    def next_jobs(self) -> list[tuple[int, int]]:
+        """Attempt ranges to run now: as many attempts as successes are missing (capped)."""
+        kept, _, attempts = self.outcomes()
+        self.next_index = max(self.next_index, attempts)
+        want = min(self.per_task - len(kept), self.cap - self.next_index)
+        jobs = []
+        while want > 0:
+            n = min(CHUNK, want)
+            jobs.append((self.next_index, self.next_index + n))
+            self.next_index += n
+            want -= n
+        return jobs
+
+
+def _collection_key(suite_name: str, observations: bool, sim_options: dict[str, Any] | None) -> dict[str, Any]:
+    """What decides a demo's content beyond its seed: files whose key differs are never reused."""
+    return {"suite": suite_name, "observations": bool(observations), "simulator_options": dict(sim_options or {})}
+
+
+def _assemble(state: _TaskState, out_dir: Path, suite_name: str, key: dict[str, Any]) -> TaskCollection:
+    """Write a task's file from its finished parts (HDF5 group copies: nothing re-encoded)."""
+    import h5py
+
+    task = state.task
+    kept, failures, attempts = state.outcomes()
+    res = TaskCollection(task=task.name, sim_task=task.sim_task, requested=state.per_task, attempts=attempts,
+                         successes=len(kept), kept=len(kept), seconds=state.seconds, reused=state.reused,
+                         failures=[failures[i] for i in sorted(failures)])
+    path = out_dir / f"{task.name}.h5"
+    tmp = path.with_suffix(".h5.partial")
+    sides = {s.path: json.loads(s.path.with_suffix(".json").read_text()) for s in state.sources}
+    episodes = []
+    with h5py.File(tmp, "w") as f:
+        for j, (_index, source, group) in enumerate(kept):
+            with h5py.File(source.path, "r") as src:
+                src.copy(src[group], f, name=f"traj_{j}")
+            entry = next(e for e in sides[source.path]["episodes"] if e["traj"] == group)
+            episodes.append({**entry, "episode_id": j, "traj": f"traj_{j}"})
+    os.replace(tmp, path)
+    steps = [int(e["elapsed_steps"]) for e in episodes]
+    if episodes:
+        res.mean_keyframes = float(np.mean([int(e["num_keyframes"]) for e in episodes]))
+        res.mean_steps = float(np.mean(steps))
+    side = {"env_info": _env_info(task, max(steps, default=0)), "episodes": episodes, "suite": suite_name,
+            "task": task.name, "sim_task": task.sim_task, "requested": state.per_task, "attempts": attempts,
+            "successes": res.successes, "expert_success_rate": res.success_rate, "failures": res.failures,
+            "collection": key}
+    tmp_side = path.with_suffix(".json.partial")
+    tmp_side.write_text(json.dumps(side, indent=2))
+    os.replace(tmp_side, path.with_suffix(".json"))
+    res.path = str(path)
+    import shutil
+
+    shutil.rmtree(out_dir / PARTS_DIR / task.name, ignore_errors=True)
+    try:
+        (out_dir / PARTS_DIR).rmdir()  # the last task assembled
+    except OSError:
+        pass
+    return res
 
 
 def collect(suite_name: str, per_task: int, out_dir: str | Path, workers: int = 1,
             tasks: Iterable[str] | None = None, max_attempts: int | None = None,
-            observations: bool = True, simulator_options: dict[str, Any] | None = None) -> list[TaskCollection]:
+            observations: bool = True, simulator_options: dict[str, Any] | None = None,
+            progress: Any = None) -> list[TaskCollection]:
     """Collect ``per_task`` successful demos of every task of a suite (or of ``tasks``).
 
-    ``simulator_options`` override the suite's (e.g. more cameras for the AtomAction dataset).
+    Work is split into jobs of :data:`CHUNK` attempts that ``workers`` processes take in
+    turn; each finished job is a part file under ``out_dir/.parts/`` and a task's file is
+    assembled from its parts once it has enough successes. What an earlier collection into
+    ``out_dir`` finished with the same settings (its parts after an interruption, or a
+    task file with fewer or more demos) is reused, so an interrupted collection resumes and
+    a larger one extends a smaller one, keeping exactly what one uninterrupted run keeps.
+    ``simulator_options`` override the suite's (e.g. more cameras for the AtomAction
+    dataset). ``progress(text)`` hears about each finished job.
     """
+    from concurrent.futures import FIRST_COMPLETED, wait
+
     from lexibench.suite import resolve_suite
 
     suite = resolve_suite(suite_name)
-    suite_ref = suite.path or suite_name
-    names = [t.name for t in suite.tasks if tasks is None or t.name in set(tasks)]
+    suite_ref = str(suite.path or suite_name)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    workers = max(1, min(int(workers), len(names) or 1))
-    shards = [names[i::workers] for i in range(workers)]
-    jobs = [(suite_ref, shard, per_task, str(out_dir), max_attempts, observations, dict(simulator_options or {}))
-            for shard in shards if shard]
-    if workers == 1:
-        results = [r for job in jobs for r in _collect_worker(job)]
-    else:
-        import multiprocessing as mp
-        from concurrent.futures import ProcessPoolExecutor
+    key = _collection_key(suite.name, observations, simulator_options)
+    cap = max_attempts if max_attempts is not None else DEFAULT_ATTEMPTS_PER_DEMO * per_task
+    states: dict[str, _TaskState] = {}
+    for t in suite.tasks:
+        if tasks is not None and t.name not in set(tasks):
+            continue
+        state = states[t.name] = _TaskState(task=t, per_task=per_task, cap=cap)
+        found = [_read_source(out_dir / f"{t.name}.h5", key, suite.name, t.name)]
+        found += [_read_source(p, key, suite.name, t.name) for p in sorted((out_dir / PARTS_DIR / t.name).glob("*.h5"))]
+        state.sources = [s for s in found if s is not None]
+        state.reused = min(state.outcomes()[2], cap)
+    workers = max(1, int(workers))
+    results: dict[str, TaskCollection] = {}
+    pool: Any = None
+    try:
+        if workers == 1:
+            _init_worker(suite_ref, observations, dict(simulator_options or {}))
+            pool = _Inline()
+        else:
+            import multiprocessing as mp
+            from concurrent.futures import ProcessPoolExecutor
 
-        # forkserver: SAPIEN/Vulkan state must not be inherited by forked workers
-        with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("forkserver")) as pool:
-            results = [r for batch in pool.map(_collect_worker, jobs) for r in batch]
-    order = {n: i for i, n in enumerate(names)}
-    return sorted(results, key=lambda r: order.get(r.task, 0))
+            # forkserver: SAPIEN/Vulkan state must not be inherited by forked workers
+            pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("forkserver"),
+                                       initializer=_init_worker,
+                                       initargs=(suite_ref, observations, dict(simulator_options or {})))
+        running: dict[Any, str] = {}
+
+        def advance(state: _TaskState) -> None:
+            """Submit the task's next jobs, or assemble its file when it needs none."""
+            if state.error is None:
+                for start, stop in state.next_jobs():
+                    part = out_dir / PARTS_DIR / state.task.name / f"{start:06d}-{stop:06d}.h5"
+                    fut = pool.submit(_run_job, (state.task.name, start, stop, str(part), key))
+                    running[fut] = state.task.name
+                    state.pending += 1
+                if state.pending:
+                    return
+                results[state.task.name] = _assemble(state, out_dir, suite.name, key)
+            else:
+                results[state.task.name] = TaskCollection(task=state.task.name, sim_task=state.task.sim_task,
+                                                          requested=per_task, error=state.error)
+
+        def finished(fut: Any) -> None:
+            state = states[running.pop(fut)]
+            state.pending -= 1
+            out = fut.result()
+            if out.get("error"):
+                state.error = state.error or out["error"]
+            else:
+                part = out_dir / PARTS_DIR / state.task.name / f"{out['start']:06d}-{out['stop']:06d}.h5"
+                source = _read_source(part, key, suite.name, state.task.name)
+                if source is None:
+                    state.error = state.error or f"unreadable part file {part}"
+                else:
+                    state.sources.append(source)
+                    state.seconds += float(out["seconds"])
+                if progress is not None:
+                    progress(f"{state.task.name}: attempts {out['start']}-{out['stop'] - 1} done "
+                             f"({out['seconds']:.0f} s)")
+            if state.pending == 0:
+                advance(state)
+
+        for state in states.values():
+            advance(state)
+            for fut in [f for f in running if f.done()]:  # inline jobs finish at submit
+                finished(fut)
+        while running:
+            done, _ = wait(list(running), return_when=FIRST_COMPLETED)
+            for fut in done:
+                finished(fut)
+            for fut in [f for f in running if f.done()]:
+                finished(fut)
+    finally:
+        if isinstance(pool, _Inline):
+            _close_worker()
+        elif pool is not None:
+            pool.shutdown(wait=True, cancel_futures=True)
+    return [results[n] for n in states if n in results]
 
 
 def format_table(results: Sequence[TaskCollection]) -> str:
@@ -434,9 +707,9 @@ def format_table(results: Sequence[TaskCollection]) -> str:
     for r in results:
         rows.append([r.task, r.sim_task, f"{r.successes}/{r.attempts}",
                      f"{100 * r.success_rate:.0f}%" if r.attempts else "-", f"{r.kept}/{r.requested}",
-                     f"{r.mean_keyframes:.1f}", f"{r.mean_steps:.0f}", f"{r.seconds:.1f}", r.error or ""])
+                     f"{r.mean_keyframes:.1f}", f"{r.mean_steps:.0f}", f"{r.seconds:.1f}", r.reused, r.error or ""])
     return tabulate(rows, headers=["task", "sim task", "expert success", "rate", "kept", "keyframes",
-                                   "steps", "seconds", "error"])
+                                   "steps", "seconds", "reused", "error"])
 
 
 # -- CLI -----------------------------------------------------------------------------
@@ -463,7 +736,11 @@ def demos() -> None:
               help="Override a simulator option of the suite (YAML value), e.g. 'cameras=[front,wrist]'.")
 def collect_cmd(suite_name: str, per_task: int, workers: int, out_dir: str | None, tasks: tuple[str, ...],
                 max_attempts: int | None, no_observations: bool, sim_options: tuple[str, ...]) -> None:
-    """Run each task's expert through the keyframe executor and keep successful demos."""
+    """Run each task's expert through the keyframe executor and keep successful demos.
+
+    Resumable: what an earlier collection into the same --out finished with the same
+    settings is reused (an interrupted run resumes; --per-task 100 extends a 20-demo set),
+    and the files are what one uninterrupted run writes."""
     from lexibench.errors import LexibenchError
     from lexibench.suite import resolve_suite
 
@@ -475,8 +752,18 @@ def collect_cmd(suite_name: str, per_task: int, workers: int, out_dir: str | Non
         raise input_error(exc) from None
     overrides = parse_options(sim_options)
     out = Path(out_dir) if out_dir else Path("demos") / suite.name
-    results = collect(suite_name, per_task, out, workers=workers, tasks=tasks or None,
-                      max_attempts=max_attempts, observations=not no_observations, simulator_options=overrides)
+    unknown = sorted(set(tasks) - {t.name for t in suite.tasks})
+    if unknown:
+        raise input_error(f"suite {suite.name!r} has no task {', '.join(unknown)}")
+    from concurrent.futures.process import BrokenProcessPool
+
+    try:
+        results = collect(suite_name, per_task, out, workers=workers, tasks=tasks or None,
+                          max_attempts=max_attempts, observations=not no_observations, simulator_options=overrides,
+                          progress=lambda text: click.echo(text, err=True))
+    except BrokenProcessPool:
+        raise input_error(f"a collection worker died; the finished jobs are kept in {out / PARTS_DIR}: "
+                          "the same command resumes") from None
     click.echo(format_table(results))
     click.echo(f"demos written to {out}")
     short = [r.task for r in results if r.kept < r.requested]

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pytest
 import yaml
 
 from lexibench_plugins.maniskill.demos import Demo, demo_env_seed, demo_set_digest, load_demos, write_demos
@@ -174,3 +175,97 @@ def test_demo_files_written_before_the_maniskill_fields_still_load(tmp_path):
     np.testing.assert_array_equal(back.actions["position"], _demo(1).actions["position"])
     np.testing.assert_array_equal(back.observations["front"]["rgb"], _demo(1).observations["front"]["rgb"])
     assert back.env_trajectory is None
+
+
+def _mini_suite(tmp_path):
+    suite = tmp_path / "mini.yaml"
+    suite.write_text(yaml.safe_dump({
+        "name": "mini", "simulator": "maniskill",
+        "simulator_options": {"cameras": ["front"], "image_size": 32, "point_cloud": False},
+        "tasks": [{"name": "pick_cube", "sim_task": "PickCube-v1", "split": "seen",
+                   "instruction": "pick up the red cube"}],
+    }))
+    return str(suite)
+
+
+def test_collection_resumes_extends_and_truncates_to_what_one_run_writes(tmp_path, monkeypatch):
+    """Jobs of CHUNK attempts, an interruption, a larger and a smaller --per-task: the files
+    always hold what one uninterrupted run with that --per-task writes."""
+    from lexibench_plugins.maniskill import demos as mod
+
+    suite = _mini_suite(tmp_path)
+    monkeypatch.setattr(mod, "CHUNK", 1)
+    (three,) = mod.collect(suite, 3, tmp_path / "three")
+    assert (three.kept, three.reused) == (3, 0) and not (tmp_path / "three" / mod.PARTS_DIR).exists()
+    one_shot_3 = demo_set_digest(tmp_path / "three")
+    mod.collect(suite, 2, tmp_path / "two")
+    one_shot_2 = demo_set_digest(tmp_path / "two")
+
+    # an interruption after two finished jobs leaves their parts; the rerun takes them over
+    real, calls = mod._attempt, []
+
+    def dies_on_the_third(sim, suite_name, task, index, observations):
+        calls.append(index)
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        return real(sim, suite_name, task, index, observations)
+
+    monkeypatch.setattr(mod, "_attempt", dies_on_the_third)
+    out = tmp_path / "resumed"
+    with pytest.raises(KeyboardInterrupt):
+        mod.collect(suite, 3, out)
+    assert not (out / "pick_cube.h5").exists() and len(list((out / mod.PARTS_DIR / "pick_cube").glob("*.h5"))) == 2
+    monkeypatch.setattr(mod, "_attempt", real)
+    (resumed,) = mod.collect(suite, 3, out)
+    assert resumed.reused == 2 and resumed.kept == 3
+    assert demo_set_digest(out) == one_shot_3
+
+    # a smaller --per-task keeps the first demos; a larger one extends the file again
+    (two,) = mod.collect(suite, 2, out)
+    assert (two.kept, two.reused) == (2, 2) and demo_set_digest(out) == one_shot_2
+    assert json.loads((out / "pick_cube.json").read_text())["attempts"] == json.loads(
+        (tmp_path / "two" / "pick_cube.json").read_text())["attempts"]
+    (back,) = mod.collect(suite, 3, out)
+    assert back.reused == 2 and demo_set_digest(out) == one_shot_3
+
+    # other settings (here: no observations) never reuse these files
+    (bare,) = mod.collect(suite, 3, out, observations=False)
+    assert bare.reused == 0 and not load_demos(out / "pick_cube.h5")[0].observations
+
+
+def test_an_attempt_that_raises_is_a_failed_attempt_and_a_task_that_always_raises_is_an_error(tmp_path,
+                                                                                             monkeypatch):
+    from lexibench_plugins.maniskill import demos as mod
+
+    suite = _mini_suite(tmp_path)
+    real = mod._attempt
+
+    def second_scene_cannot_be_built(sim, suite_name, task, index, observations):
+        if index == 1:
+            raise RuntimeError("could not place 3 objects 0.13 m apart")
+        return real(sim, suite_name, task, index, observations)
+
+    monkeypatch.setattr(mod, "_attempt", second_scene_cannot_be_built)
+    (res,) = mod.collect(suite, 2, tmp_path / "a")
+    assert (res.kept, res.attempts, res.error) == (2, 3, None)
+    assert res.failures[0]["index"] == 1 and res.failures[0]["error"].startswith("RuntimeError: could not place")
+
+    def never(sim, suite_name, task, index, observations):
+        raise RuntimeError("task unavailable")
+
+    monkeypatch.setattr(mod, "_attempt", never)
+    (broken,) = mod.collect(suite, 2, tmp_path / "b")
+    assert broken.kept == 0 and broken.error == "RuntimeError: task unavailable"
+
+
+@pytest.mark.slow
+def test_parallel_collection_matches_one_process(tmp_path, monkeypatch):
+    from lexibench_plugins.maniskill import demos as mod
+
+    suite = _mini_suite(tmp_path)
+    monkeypatch.setattr(mod, "CHUNK", 1)
+    seen = []
+    mod.collect(suite, 3, tmp_path / "one")
+    (par,) = mod.collect(suite, 3, tmp_path / "two", workers=2, progress=seen.append)
+    assert par.kept == 3 and len(seen) == par.attempts
+    assert demo_set_digest(tmp_path / "one") == demo_set_digest(tmp_path / "two")

@@ -50,3 +50,22 @@ def test_task_renders_its_objects():
     with fh.simulator(image_size=128, point_cloud=False) as s:  # the default cameras
         obs = s.reset(fh.spec(NAME), 0, FAM.task(NAME).instruction)
         fh.assert_camera_sees(obs, "front", {"cups": s.env.cups[:s.env.n], "holder": s.env.holder}, 128)
+
+
+def test_a_placement_with_no_room_left_starts_over_and_others_are_unchanged(monkeypatch):
+    """Three cups 0.13 m apart: one greedy pass leaves no room in ~3% of scenes (RandomState
+    4 is one); the restart places them, and scenes placed on the first pass stay as they were."""
+    import numpy as np
+
+    from lexibench_plugins.maniskill.tasks import parts_transport as pt
+    from lexibench_plugins.maniskill.tasks.place_cups import PlaceCupsEnv as E
+
+    box = (E.CUP_X[0], E.CUP_ABS_Y[0]), (E.CUP_X[1], E.CUP_ABS_Y[1])
+    placed = pt.sample_positions(np.random.RandomState(4), 3, *box, E.MIN_DIST)
+    d = np.linalg.norm(placed[:, None] - placed[None], axis=-1)
+    assert (d[np.triu_indices(3, 1)] >= E.MIN_DIST).all()
+    first_pass = pt.sample_positions(np.random.RandomState(6), 3, *box, E.MIN_DIST)
+    monkeypatch.setattr(pt, "RESTARTS", 0)
+    with pytest.raises(RuntimeError, match="could not place 3 objects"):
+        pt.sample_positions(np.random.RandomState(4), 3, *box, E.MIN_DIST)
+    np.testing.assert_array_equal(pt.sample_positions(np.random.RandomState(6), 3, *box, E.MIN_DIST), first_pass)

@@ -70,8 +70,9 @@ class HangMugOnRackEnv(LexiTableEnv):
         h = hole_center(self)
         root = self.peg_root()
         d = h - root
-        return (not held(self, self.mug) and p_of(self.mug)[2] > 0.03 and np.hypot(d[1], d[2]) < 0.025
-                and 0.0 < d[0] < self.PEG_LENGTH - 0.006)
+        # the contact query (held) last: it costs ~50x the geometry and rarely decides
+        return (p_of(self.mug)[2] > 0.03 and np.hypot(d[1], d[2]) < 0.025
+                and 0.0 < d[0] < self.PEG_LENGTH - 0.006 and not held(self, self.mug))
 
     def _success(self) -> bool:
         return self.hung()

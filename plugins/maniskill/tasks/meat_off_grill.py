@@ -98,8 +98,9 @@ class MeatOffGrillEnv(LexiTableEnv):
     def on_plate(self) -> bool:
         m = self.target()
         p = p_of(m)
-        return (not held(self, m) and np.linalg.norm(p[:2] - p_of(self.plate)[:2]) < self.PLATE_RADIUS
-                and p[2] < 0.01 and up_z(m) > 0.9)
+        # the contact query (held) last: it costs ~50x the geometry and rarely decides
+        return (np.linalg.norm(p[:2] - p_of(self.plate)[:2]) < self.PLATE_RADIUS
+                and p[2] < 0.01 and up_z(m) > 0.9 and not held(self, m))
 
     def _success(self) -> bool:
         return self.on_plate()

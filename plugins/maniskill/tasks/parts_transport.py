@@ -87,26 +87,36 @@ def disc_shape(radius: float, half_thickness: float = 0.001, color: str = "green
 ROBOT_BASE_XY = np.array([-0.615, 0.0])
 MAX_REACH = 0.76
 
+#: Fresh starts :func:`sample_positions` makes after a placement that left no room.
+RESTARTS = 20
+
+
 def sample_positions(rng: np.random.Generator, n: int, low: Sequence[float], high: Sequence[float],
                      min_dist: float, fixed: Sequence[Sequence[float]] = (), tries: int = 2000,
                      max_reach: float = MAX_REACH) -> np.ndarray:
     """``n`` xy positions uniform in the box [low, high], each at least ``min_dist`` from
     the others and from the ``fixed`` ones and at most ``max_reach`` (xy) from the robot's
-    base (rejection sampling; deterministic in ``rng``)."""
+    base (rejection sampling; deterministic in ``rng``).
+
+    Points are placed one after another; when the first ones leave no room for the rest
+    (``tries`` draws without completing), the placement starts over, up to
+    ``RESTARTS`` times, drawing on from the same generator (so every scene that completes on
+    the first pass is unchanged)."""
     low, high = np.asarray(low, dtype=np.float64), np.asarray(high, dtype=np.float64)
     pts = [np.asarray(p, dtype=np.float64)[:2] for p in fixed]
-    out: list[np.ndarray] = []
-    for _ in range(tries):
+    for _ in range(1 + RESTARTS):
+        out: list[np.ndarray] = []
+        for _ in range(tries):
+            if len(out) == n:
+                break
+            p = rng.uniform(low, high)
+            if np.linalg.norm(p - ROBOT_BASE_XY) > max_reach:
+                continue
+            if all(np.linalg.norm(p - o) >= min_dist for o in pts + out):
+                out.append(p)
         if len(out) == n:
-            break
-        p = rng.uniform(low, high)
-        if np.linalg.norm(p - ROBOT_BASE_XY) > max_reach:
-            continue
-        if all(np.linalg.norm(p - o) >= min_dist for o in pts + out):
-            out.append(p)
-    if len(out) < n:
-        raise RuntimeError(f"could not place {n} objects {min_dist} m apart in {low}..{high}")
-    return np.stack(out)
+            return np.stack(out)
+    raise RuntimeError(f"could not place {n} objects {min_dist} m apart in {low}..{high}")
 
 
 def randint(rng: Any, n: int) -> int:

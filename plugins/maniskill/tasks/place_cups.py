@@ -117,8 +117,9 @@ class PlaceCupsEnv(LexiTableEnv):
     def on_peg(self, cup, k: int) -> bool:
         """``cup`` is released, off the table, its handle opening around peg ``k``."""
         d = hole_center(self, cup) - self.peg_root(k)
-        return (not held(self, cup) and p_of(cup)[2] > 0.02 and np.hypot(d[1], d[2]) < 0.025
-                and 0.0 < d[0] < self.PEG_LENGTH - 0.006)
+        # the contact query (held) last: it costs ~50x the geometry and rarely decides
+        return (p_of(cup)[2] > 0.02 and np.hypot(d[1], d[2]) < 0.025
+                and 0.0 < d[0] < self.PEG_LENGTH - 0.006 and not held(self, cup))
 
     def hung(self) -> int:
         """How many of the n cups hang on pegs of their own."""
