@@ -596,9 +596,14 @@ def zoo_list(as_json):
         ev = c.get("evaluation") or {}
         measured = zoo_mod.format_groups((g, v) for g, v in ev.get("groups", {}).items() if g != "overall")
         planned = sched.get("steps_planned")
+        picked = zoo_mod.find(c["kind"], backbone=c.get("backbone"), suite=c.get("suite"),
+                              subtask_codes=bool(c.get("subtask_codes")))
         rows.append([c["name"], c["kind"], c.get("backbone") or "-", c.get("suite") or "-",
-                     f"{sched['steps_done']:,}" + (f"/{planned:,}" if planned else ""), measured or "-", c["status"]])
-    click.echo(tabulate(rows, ["entry", "kind", "backbone", "suite", "steps", "measured", "status"]))
+                     f"{sched['steps_done']:,}" + (f"/{planned:,}" if planned else ""), measured or "-", c["status"],
+                     "yes" if picked is not None and picked[1]["name"] == c["name"] else ""])
+    click.echo(tabulate(rows, ["entry", "kind", "backbone", "suite", "steps", "measured", "status", "default"]))
+    click.echo("default: the entry a run loads for its (kind, backbone, suite) when neither --backbone-option "
+               "checkpoint=... nor a checkpoint you trained says otherwise; of several, the best measured on its suite")
 
 
 @zoo.command("show")

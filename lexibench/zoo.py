@@ -17,7 +17,7 @@ import os
 import platform
 import re
 from pathlib import Path
-from typing import Any, Iterable, Mapping
+from typing import Any, Iterable, Iterator, Mapping
 
 import yaml
 
@@ -167,12 +167,29 @@ def entries(root: Path | None = None) -> list[dict[str, Any]]:
     return [load_card(d) for d in sorted(root.iterdir()) if (d / CARD).is_file()]
 
 
+def measured_score(card: Mapping[str, Any]) -> float:
+    """An entry's measured mean success on its own training suite's group (e.g. ``seen``);
+    -1 when it has not been evaluated."""
+    groups = (card.get("evaluation") or {}).get("groups") or {}
+    value = groups.get(card.get("suite")) or {}
+    return float(value["mean"]) if isinstance(value.get("mean"), (int, float)) else -1.0
+
+
 def find(kind: str, backbone: str | None = None, suite: str | None = None, **match: Any) -> tuple[Path, dict] | None:
     """The entry of ``kind`` for (``backbone``, ``suite``) and any further card fields in
-    ``match`` (``None`` when there is none). Cards that fail validation are skipped."""
+    ``match`` (``None`` when there is none): of several, the best measured on its suite
+    (:func:`measured_score`; a tie goes to the first name). Cards that fail validation are
+    skipped."""
+    found = list(_matches(kind, backbone, suite, **match))
+    if not found:
+        return None
+    return max(found, key=lambda entry: measured_score(entry[1]))  # max keeps the first of equals
+
+
+def _matches(kind: str, backbone: str | None, suite: str | None, **match: Any) -> Iterator[tuple[Path, dict]]:
     root = zoo_root()
     if not root.is_dir():
-        return None
+        return
     for d in sorted(root.iterdir()):
         if not (d / CARD).is_file():
             continue
@@ -188,8 +205,7 @@ def find(kind: str, backbone: str | None = None, suite: str | None = None, **mat
             continue
         if any((bool(card.get(k)) if isinstance(v, bool) else card.get(k)) != v for k, v in match.items()):
             continue
-        return d, card
-    return None
+        yield d, card
 
 
 def format_groups(groups: Iterable[tuple[str, Mapping[str, Any]]]) -> str:

@@ -223,6 +223,18 @@ def load_base_weights(model: Any, ckpt_dir: str | Path) -> int:
 
 
 # -- the loop ----------------------------------------------------------------------------
+def checkpoint_label(path: str | Path) -> str:
+    """How a checkpoint is named in metadata that travels: ``zoo:NAME`` for a zoo entry
+    (never the checkout's path on this machine), else the path as given."""
+    from lexibench import zoo
+
+    try:
+        rel = Path(path).resolve().relative_to(zoo.zoo_root().resolve())
+    except ValueError:
+        return str(path)
+    return f"zoo:{rel.parts[0]}" if rel.parts else str(path)
+
+
 def train(name: str, samples: SampleSet, config: Any, out_dir: str | Path, options: TrainOptions,
           injector: InjectorConfig | None = None, conditioning: Conditioning | None = None,
           lang: np.ndarray | None = None, resume: bool = False, extra_meta: Mapping[str, Any] | None = None,
@@ -268,7 +280,7 @@ def train(name: str, samples: SampleSet, config: Any, out_dir: str | Path, optio
         base_step = load_base_weights(model, init_from)
         extra_meta = {**dict(extra_meta or {})}
         extra_meta["train"] = {**dict(extra_meta.get("train", {})),
-                               "init_from": {"checkpoint": str(init_from), "step": base_step}}
+                               "init_from": {"checkpoint": checkpoint_label(init_from), "step": base_step}}
         log(f"initialised from {init_from} (step {base_step})")
     if hasattr(model, "bind_samples"):  # models with a per-sample memory bank (bridgevla_pp)
         model.bind_samples(samples)

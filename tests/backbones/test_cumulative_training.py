@@ -127,3 +127,11 @@ def test_init_from_a_base_checkpoint_starts_as_the_base(tmp_path, synthetic, lan
     other.dim = 64
     with pytest.raises(LexibenchError, match="another bridgevla config"):
         load_base_weights(build_model("bridgevla", other, inj), tmp_path / "base")
+
+
+def test_a_zoo_base_is_named_as_a_zoo_entry(tmp_path, monkeypatch):
+    from lexibench_plugins.backbones.training import checkpoint_label
+
+    monkeypatch.setenv("LEXIBENCH_ZOO", str(tmp_path / "zoo"))
+    assert checkpoint_label(tmp_path / "zoo" / "bridgevla-seen") == "zoo:bridgevla-seen"
+    assert checkpoint_label(tmp_path / "other") == str(tmp_path / "other")

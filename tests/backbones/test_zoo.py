@@ -37,6 +37,24 @@ def test_stints_accumulate_in_a_valid_card():
     assert "250/1,000 steps" in zoo.summary(card) and "not evaluated" in zoo.summary(card)
 
 
+def test_of_several_entries_the_best_measured_on_its_suite_is_found():
+    for name in ("bridgevla-seen", "bridgevla-seen-100", "bridgevla-seen-b"):
+        _stint(name)
+    assert zoo.find("policy", backbone="bridgevla", suite="seen")[1]["name"] == "bridgevla-seen"  # none measured
+
+    def measured(name, seen, unseen):
+        zoo.record_evaluation(name, {"step": 100, "command": "lexibench run ...", "date": "2026-12-25",
+                                     "plan": {"suite": "seen+unseen", "seeds": [0], "episodes": 5, "tasks": 2},
+                                     "groups": {"seen": {"mean": seen, "std": None},
+                                                "unseen": {"mean": unseen, "std": None}}, "tasks": {}})
+
+    measured("bridgevla-seen", 46.7, 33.3)
+    measured("bridgevla-seen-100", 52.0, 20.0)  # better on its suite, worse elsewhere
+    assert zoo.find("policy", backbone="bridgevla", suite="seen")[1]["name"] == "bridgevla-seen-100"
+    measured("bridgevla-seen-b", 52.0, 40.0)  # a tie goes to the first name
+    assert zoo.find("policy", backbone="bridgevla", suite="seen")[1]["name"] == "bridgevla-seen-100"
+
+
 @pytest.mark.parametrize("damage,match", [
     (lambda c: c.pop("training"), "training"),
     (lambda c: c.update(status="done"), "status"),
