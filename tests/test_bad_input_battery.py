@@ -457,6 +457,8 @@ CASES = [
                                            "--out", "{tmp}/dm"]),
     ("demos_collect_sim_option_bad", None, ["demos", "collect", "--suite", "tiny", "--per-task", "1",
                                             "--sim-option", "cameras", "--out", "{tmp}/dm"]),
+    ("demos_collect_unknown_task", None, ["demos", "collect", "--suite", "seen", "--per-task", "1",
+                                          "--task", "nosuch_task", "--out", "{tmp}/dm"]),
     ("demos_measure_seeds_zero", None, ["demos", "measure", "--seeds", "0"]),
     ("demos_digest_nonexistent", None, ["demos", "digest", "/nonexistent/demos"]),
     ("demos_digest_empty_dir", "adir", ["demos", "digest", "{d}"]),

@@ -764,6 +764,8 @@ def collect_cmd(suite_name: str, per_task: int, workers: int, out_dir: str | Non
     except BrokenProcessPool:
         raise input_error(f"a collection worker died; the finished jobs are kept in {out / PARTS_DIR}: "
                           "the same command resumes") from None
+    except LexibenchError as exc:  # e.g. the suite's simulator cannot be built here
+        raise input_error(exc) from None
     click.echo(format_table(results))
     click.echo(f"demos written to {out}")
     short = [r.task for r in results if r.kept < r.requested]
