@@ -44,7 +44,7 @@ def test_every_policy_entry_validates_and_loads(card):
 
 @pytest.mark.slow
 def test_a_fresh_clone_evaluates_the_zoo_entry(tmp_path):
-    card = next(c for c in _policy_entries() if c["backbone"] == "bridgevla")
+    card = zoo.find("policy", backbone="bridgevla", suite="seen", subtask_codes=False)[1]  # what a run picks
     env = {**os.environ, "LEXIBENCH_ARTIFACTS": str(tmp_path / "artifacts"), "LEXIBENCH_WORKERS": "1"}
     out = tmp_path / "run"
     r = lexibench("run", "--suite", card["suite"], "--backbone", "bridgevla", "--tasks", "open_drawer",
