@@ -55,6 +55,7 @@ import json
 import os
 import sys
 import time
+from contextlib import ExitStack
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable, Sequence
@@ -462,15 +463,12 @@ class _Inline:
 
 @dataclass
 class _Source:
-    """Finished attempts ``start .. stop - 1`` of a task in one file: its kept demos by
-    attempt index (the file's ``traj_<i>`` group) and its failure records."""
+    """Finished attempts of a task in one file: its kept demos' sidecar entries by attempt
+    index (each names its ``traj_<i>`` group) and its failure records."""
 
     path: Path
-    start: int
-    stop: int
-    demos: dict[int, str]
+    demos: dict[int, dict[str, Any]]
     failures: dict[int, dict[str, Any]]
-    seconds: float = 0.0
 
 
 def _read_source(h5: Path, key: dict[str, Any], suite_name: str, task: str) -> _Source | None:
@@ -498,8 +496,7 @@ def _read_source(h5: Path, key: dict[str, Any], suite_name: str, task: str) -> _
         return None
     if sorted([*indices, *failures]) != list(range(start, stop)):
         return None
-    return _Source(h5, start, stop, {i: e["traj"] for i, e in zip(indices, episodes)}, failures,
-                   float(meta.get("seconds", 0.0)))
+    return _Source(h5, dict(zip(indices, episodes)), failures)
 
 
 @dataclass
@@ -516,11 +513,11 @@ class _TaskState:
     reused: int = 0
     error: str | None = None
 
-    def outcomes(self) -> tuple[list[tuple[int, _Source, str]], dict[int, dict[str, Any]], int]:
+    def outcomes(self) -> tuple[list[tuple[int, _Source, dict[str, Any]]], dict[int, dict[str, Any]], int]:
         """(kept demos in attempt order, failures, attempts): the first ``per_task`` successes
         of the finished attempts 0, 1, ... (so a collection in parts, resumed or extended,
         keeps what one uninterrupted run would)."""
-        demos: dict[int, tuple[_Source, str]] = {}
+        demos: dict[int, tuple[_Source, dict[str, Any]]] = {}
         failures: dict[int, dict[str, Any]] = {}
         for s in self.sources:
             demos.update({i: (s, g) for i, g in s.demos.items()})
@@ -564,13 +561,14 @@ def _assemble(state: _TaskState, out_dir: Path, suite_name: str, key: dict[str, 
                          failures=[failures[i] for i in sorted(failures)])
     path = out_dir / f"{task.name}.h5"
     tmp = path.with_suffix(".h5.partial")
-    sides = {s.path: json.loads(s.path.with_suffix(".json").read_text()) for s in state.sources}
     episodes = []
-    with h5py.File(tmp, "w") as f:
-        for j, (_index, source, group) in enumerate(kept):
-            with h5py.File(source.path, "r") as src:
-                src.copy(src[group], f, name=f"traj_{j}")
-            entry = next(e for e in sides[source.path]["episodes"] if e["traj"] == group)
+    with h5py.File(tmp, "w") as f, ExitStack() as files:
+        opened: dict[Path, Any] = {}
+        for j, (_index, source, entry) in enumerate(kept):
+            if source.path not in opened:
+                opened[source.path] = files.enter_context(h5py.File(source.path, "r"))
+            src = opened[source.path]
+            src.copy(src[entry["traj"]], f, name=f"traj_{j}")
             episodes.append({**entry, "episode_id": j, "traj": f"traj_{j}"})
     os.replace(tmp, path)
     steps = [int(e["elapsed_steps"]) for e in episodes]
