@@ -20,7 +20,7 @@ Pipeline (one keyframe), following BridgeVLA (Li et al. 2025) on RVT-2's coarse-
 Training: soft cross-entropy on Gaussian targets (sigma 1.5 px) in both stages, the
 stage-2 centre being the target plus uniform noise (``stage2_noise``); cross-entropy for
 the discrete heads. Deviations from BridgeVLA (CPU scale; what restores each): PaliGemma
-(3B, frozen) -> EfficientNet-Lite0 + MiniLM towers (frozen) and a 4-layer 128-d fusion
+(3B, frozen) -> EfficientNet-Lite0 + MiniLM towers (frozen) and a 4-layer 96-d fusion
 Transformer (``image_encoder="hf:<PaliGemma dir>"`` with the weights on disk swaps the
 image tower; the Gemma text side has no switch here); 224 px views -> 64 px; the optional
 heatmap pretraining uses object-centre Gaussians computed from the demos' segmentation
