@@ -16,7 +16,8 @@ demos needs more demos, augmentation or steps.
 With ``--checkpoint DIR`` it trains nothing: it loads a ``lexibench train policy`` checkpoint
 and reports the same measures, per task too, on the samples of ``--tasks`` (default: every
 task with a demo file in ``--demos``): ``train`` over the demos it trained on (the first
-``--per-task`` of each file, all when it was trained without one) and ``held_out`` over the
+``--per-task`` of each file, all when it was trained without one; ``--trained-on N`` when
+``--demos`` is a longer collection of the same seeds than it trained on) and ``held_out`` over the
 rest of the file (``--held-out H``: its last H demos), e.g. to see which head of an
 under-performing policy is short, or how fit on held-out demos grows with demos per task:
 
@@ -82,6 +83,9 @@ def main() -> None:
     ap.add_argument("--held-out", type=int, default=None,
                     help="last demos of each task kept out of training [default 4; with --checkpoint: every "
                          "demo it did not train on]")
+    ap.add_argument("--trained-on", type=int, default=None, metavar="N",
+                    help="with --checkpoint: it trained on the first N demos of each file in --demos (a longer "
+                         "collection of the same seeds) [default: its --per-task, else every demo]")
     ap.add_argument("--steps", type=int, default=1000)
     ap.add_argument("--batch-size", type=int, default=16)
     ap.add_argument("--lr", type=float, default=1e-3)
@@ -126,7 +130,7 @@ def main() -> None:
     lang = encode(samples.instructions)
     if args.checkpoint:
         # the checkpoint trained on the first ``per_task`` demos of each file: the rest are held out
-        per_task = meta["train"].get("per_task")
+        per_task = args.trained_on or meta["train"].get("per_task")
         trained, held = np.ones(len(samples), dtype=bool), np.zeros(len(samples), dtype=bool)
         for t in np.unique(samples.task_id):
             demos = np.unique(samples.demo_id[samples.task_id == t])
