@@ -11,6 +11,11 @@ returns logits; the shared training loop (``training.train``) and policy
   "ignore_collisions" (B,) bool}``;
 - the class attributes ``name`` and ``config_cls``.
 
+A backbone that extends another (BridgeVLA++ adds a memory to BridgeVLA) may start from the
+other's trained weights (``train policy --init-from``): it lists that backbone in
+``init_bases``, names its own new parameters in ``extension_parameters`` (name prefixes; they
+keep their initialisation) and maps the base's config to its own in ``config_from_base``.
+
 The optional code injector (``injector.CodeInjector``) is built by the base class when an
 :class:`~.injector.InjectorConfig` is given; subclasses call ``self.inject_tokens`` /
 ``self.strip_tokens`` (see their use in ``rvt/model.py``).
@@ -65,6 +70,20 @@ class KeyframeBackbone(nn.Module):
 
     name: ClassVar[str] = ""
     config_cls: ClassVar[type[BackboneConfig]] = BackboneConfig
+    #: other backbones whose checkpoints ``--init-from`` accepts (see the module docstring)
+    init_bases: ClassVar[tuple[str, ...]] = ()
+    #: parameter-name prefixes such a base checkpoint does not hold
+    extension_parameters: ClassVar[tuple[str, ...]] = ()
+
+    @classmethod
+    def starts_from(cls, backbone: str) -> bool:
+        """Whether ``--init-from`` accepts a checkpoint of ``backbone`` (this one or an ``init_base``)."""
+        return backbone == cls.name or backbone in cls.init_bases
+
+    @classmethod
+    def config_from_base(cls, base_config: Mapping[str, Any]) -> BackboneConfig:
+        """This backbone's config for a model started from a checkpoint with ``base_config``."""
+        return cls.config_cls.from_dict(dict(base_config))
 
     def __init__(self, config: BackboneConfig, injector: InjectorConfig | None = None):
         super().__init__()

@@ -63,9 +63,10 @@ def _default_demos() -> str:
               help="Train into the model-zoo entry NAME (zoo/NAME: resumed when it holds a checkpoint) and "
                    "record this stint in its card.yaml.")
 @click.option("--init-from", "init_from", default=None, metavar="CKPT",
-              help="Start from this trained checkpoint (a directory, or zoo:NAME) of the same backbone: its "
-                   "weights and config; with --subtask-codes the injector is added as an exact identity and "
-                   "the whole model fine-tunes at --lr.")
+              help="Start from this trained checkpoint (a directory, or zoo:NAME) of the same backbone or "
+                   "one it extends (bridgevla_pp from bridgevla): its weights and config; with "
+                   "--subtask-codes the injector is added as an exact identity and the whole model "
+                   "fine-tunes at --lr.")
 @click.option("--quiet", is_flag=True, help="No progress bar.")
 def train_policy(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, resume, subtask_codes,
                  lexicon_dir, codes_file, subtask_only, adapter_dir, wording, segments, scheduler_options, batch_size,
@@ -139,12 +140,13 @@ def _train(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, r
 
         init_dir, _ = resolve_checkpoint(backbone, init_from, suite_name)
         base = read_meta(init_dir)
-        if base["backbone"] != backbone:
-            raise LexibenchError(f"--init-from {init_from} holds a {base['backbone']!r} backbone, not {backbone!r}")
+        if not cls.starts_from(base["backbone"]):
+            raise LexibenchError(f"--init-from {init_from} holds a {base['backbone']!r} backbone, not "
+                                 + " or ".join(repr(b) for b in (backbone, *cls.init_bases)))
         if overrides:
             raise LexibenchError("--init-from takes the base checkpoint's config: drop --option")
         try:
-            cfg = cls.config_cls.from_dict(base["config"])
+            cfg = cls.config_from_base(base["config"])
         except (TypeError, ValueError) as exc:
             raise LexibenchError(f"--init-from {init_from}: unusable config ({exc})") from None
     known = {f.name for f in fields(cfg)}

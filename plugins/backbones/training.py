@@ -193,18 +193,22 @@ def load_checkpoint(ckpt_dir: str | Path, optimizer: Any = None, model: Any = No
 
 
 def load_base_weights(model: Any, ckpt_dir: str | Path) -> int:
-    """Load a trained checkpoint's weights into ``model`` (same backbone and config; ``model``
-    may add an injector, whose parameters keep their initialisation); returns the
-    checkpoint's step. Anything else that does not match is a one-line LexibenchError."""
+    """Load a trained checkpoint's weights into ``model`` (same backbone and config, or one of
+    the model's ``init_bases`` with the config ``config_from_base`` maps it to; ``model`` may add
+    an injector, and an extension of the base its ``extension_parameters``: those keep their
+    initialisation); returns the checkpoint's step. Anything else that does not match is a
+    one-line LexibenchError."""
     from safetensors import SafetensorError
     from safetensors.torch import load_file
 
     d = Path(ckpt_dir)
     meta = read_meta(d)
-    if meta["backbone"] != model.name:
+    cls = type(model)
+    if not cls.starts_from(meta["backbone"]):
         raise LexibenchError(f"--init-from {d} holds a {meta['backbone']!r} backbone, not {model.name!r}")
+    fresh = ("injector.",) + (cls.extension_parameters if meta["backbone"] != model.name else ())
     try:
-        same = type(model.config).from_dict(dict(meta.get("config") or {})).to_dict() == model.config.to_dict()
+        same = cls.config_from_base(dict(meta.get("config") or {})).to_dict() == model.config.to_dict()
     except (TypeError, ValueError):
         same = False
     if not same:
@@ -215,7 +219,7 @@ def load_base_weights(model: Any, ckpt_dir: str | Path) -> int:
         result = model.load_state_dict(state, strict=False)
     except (SafetensorError, OSError, RuntimeError) as exc:
         raise LexibenchError(f"corrupt backbone checkpoint {d}: {str(exc).splitlines()[0][:200]}") from None
-    bad_missing = [k for k in result.missing_keys if not k.startswith("injector.")]
+    bad_missing = [k for k in result.missing_keys if not k.startswith(fresh)]
     if bad_missing or result.unexpected_keys:
         names = ", ".join((bad_missing + list(result.unexpected_keys))[:4])
         raise LexibenchError(f"--init-from {d} does not fit this model ({names} ...)")

@@ -129,6 +129,40 @@ def test_init_from_a_base_checkpoint_starts_as_the_base(tmp_path, synthetic, lan
         load_base_weights(build_model("bridgevla", other, inj), tmp_path / "base")
 
 
+def test_bridgevla_pp_starts_from_a_bridgevla_checkpoint(tmp_path, synthetic, lang_table, tiny_rvt_config):
+    # BridgeVLA++ extends BridgeVLA: from a BridgeVLA base every shared weight loads, the
+    # memory starts fresh and the model acts as the base until a step has trained the memory
+    import numpy as np
+
+    from lexibench_plugins.backbones.bridgevla_pp.model import BridgeVLAPPBackbone
+    from lexibench_plugins.backbones.samples import make_batch
+    from lexibench_plugins.backbones.training import build_model, load_base_weights
+
+    cfg = _tiny_bridgevla()
+    quiet = dict(lang=lang_table, progress=False, log=lambda s: None)
+    train("bridgevla", synthetic, cfg, tmp_path / "base", TrainOptions(steps=3, batch_size=4, save_every=0), **quiet)
+    base, _ = load_checkpoint(tmp_path / "base")
+    pp_cfg = BridgeVLAPPBackbone.config_from_base(cfg.to_dict())
+    assert pp_cfg.memory_size == 4 and pp_cfg.dim == cfg.dim
+    model = build_model("bridgevla_pp", pp_cfg, None).eval()
+    assert load_base_weights(model, tmp_path / "base") == 3
+    shared = base.state_dict()
+    assert all(torch.equal(v, model.state_dict()[k]) for k, v in shared.items())
+    batch = make_batch(synthetic, np.arange(4), cfg, lang_table)
+    ref, out = base.predict(batch), model.predict(batch)
+    assert all(torch.equal(ref[k], out[k]) for k in ref)
+    meta = train("bridgevla_pp", synthetic, pp_cfg, tmp_path / "pp", TrainOptions(steps=4, batch_size=4, save_every=0),
+                 init_from=tmp_path / "base", **quiet)
+    assert meta["train"]["init_from"]["step"] == 3
+    trained, _ = load_checkpoint(tmp_path / "pp")
+    assert int(trained.memory_steps) > 0  # the memory took part in training
+    # the other way round, or from an unrelated backbone, is refused in one line
+    with pytest.raises(LexibenchError, match="'bridgevla_pp' backbone, not 'bridgevla'"):
+        load_base_weights(build_model("bridgevla", cfg, None), tmp_path / "pp")
+    with pytest.raises(LexibenchError, match="'bridgevla' backbone, not 'rvt'"):
+        load_base_weights(build_model("rvt", tiny_rvt_config, None), tmp_path / "base")
+
+
 def test_a_zoo_base_is_named_as_a_zoo_entry(tmp_path, monkeypatch):
     from lexibench_plugins.backbones.training import checkpoint_label
 

@@ -51,6 +51,18 @@ class BridgeVLAPPBackbone(BridgeVLABackbone):
 
     name = "bridgevla_pp"
     config_cls = BridgeVLAPPConfig
+    # ``--init-from`` a BridgeVLA checkpoint: every BridgeVLA weight loads, the memory's own
+    # parameters start fresh; until a training step has attended to a memory
+    # (``memory_steps``) the model computes exactly what the base does
+    init_bases = ("bridgevla",)
+    extension_parameters = ("age_embed", "memory_steps", "net.memory_proj.")
+
+    @classmethod
+    def config_from_base(cls, base_config):
+        cfg = dict(base_config)
+        if not cfg.get("memory_size"):  # a BridgeVLA checkpoint (memory_size 0): the default memory
+            cfg["memory_size"] = cls.config_cls.memory_size
+        return cls.config_cls.from_dict(cfg)
 
     def __init__(self, config: BridgeVLAPPConfig, injector=None):
         if config.memory_size < 1:
