@@ -7,7 +7,7 @@ description: 'BridgeVLA-style keyframe policy at CPU scale (the architecture and
   EfficientNet-Lite0 view tower and MiniLM text tokens, a 4-layer 96-d fusion Transformer, 590,141 trainable parameters;
   docs/backbones-vla.md) started from zoo/bridgevla-seen''s final weights and trained on the 18 seen tasks'' expert
   demos, 100 per task (the paper''s count)'
-status: training
+status: final
 training:
   command: lexibench train policy --backbone bridgevla --suite seen --demos DEMOS --steps 30000 --lr 1e-3 --seed
     0 --zoo bridgevla-seen-100 --init-from zoo:bridgevla-seen --threads 2 --stop-after 60 --quiet
@@ -39,7 +39,7 @@ training:
     regenerate: lexibench demos collect --suite seen --per-task 100 --workers 2 --out DEMOS
   schedule:
     steps_planned: 30000
-    steps_done: 20085
+    steps_done: 30000
     batch_size: 16
     lr: 0.001
     weight_decay: 0.0001
@@ -73,8 +73,19 @@ training:
     command: lexibench train policy --backbone bridgevla --suite seen --demos DEMOS --steps 30000 --lr 1e-3 --seed
       0 --zoo bridgevla-seen-100 --init-from zoo:bridgevla-seen --threads 2 --stop-after 110
     demos_digest: 871e63967d1124d2
+  - start_step: 20085
+    end_step: 30000
+    wall_s: 5065.6
+    machine: 2 CPU cores, 24 GiB, x86_64 AVX2
+    device: cpu
+    threads: 2
+    commit: 4f603e17be7b
+    date: '2026-12-25T10:24:59+00:00'
+    command: lexibench train policy --backbone bridgevla --suite seen --demos DEMOS --steps 30000 --lr 1e-3 --seed
+      0 --zoo bridgevla-seen-100 --init-from zoo:bridgevla-seen --threads 2 --stop-after 85
+    demos_digest: 871e63967d1124d2
 evaluation:
-  step: 20085
+  step: 30000
   command: lexibench run --suite seen --backbone bridgevla --backbone-option checkpoint=zoo:bridgevla-seen-100 --seeds
     0,1,2 --episodes 5 && lexibench run --suite unseen --backbone bridgevla --backbone-option checkpoint=zoo:bridgevla-seen-100
     --seeds 0,1,2 --episodes 5
@@ -88,51 +99,51 @@ evaluation:
     tasks: 26
   groups:
     unseen:
-      mean: 34.17
+      mean: 25.83
       std: 5.2
     seen:
-      mean: 57.04
-      std: 5.13
+      mean: 58.15
+      std: 1.28
     overall:
-      mean: 50.0
-      std: 2.04
+      mean: 48.21
+      std: 1.6
   tasks:
     close_jar:
-      mean: 86.67
-      std: 11.55
-    light_bulb_in:
-      mean: 53.33
-      std: 11.55
-    open_drawer:
-      mean: 93.33
-      std: 11.55
-    place_cups:
-      mean: 0.0
-      std: 0.0
-    place_shape_in_shape_sorter:
-      mean: 80.0
-      std: 20.0
-    push_buttons:
       mean: 60.0
       std: 20.0
+    light_bulb_in:
+      mean: 46.67
+      std: 11.55
+    open_drawer:
+      mean: 100.0
+      std: 0.0
+    place_cups:
+      mean: 20.0
+      std: 34.64
+    place_shape_in_shape_sorter:
+      mean: 60.0
+      std: 20.0
+    push_buttons:
+      mean: 66.67
+      std: 11.55
     put_groceries_in_cupboard:
       mean: 100.0
       std: 0.0
     reach_and_drag:
-      mean: 20.0
-      std: 0.0
+      mean: 33.33
+      std: 23.09
     slide_block_to_color_target:
       mean: 53.33
-      std: 11.55
+      std: 23.09
     stack_blocks:
       mean: 53.33
-      std: 11.55
+      std: 23.09
     place_wine_at_rack_location:
-      mean: 26.67
-      std: 30.55
+      mean: 40.0
+      std: 20.0
     sweep_to_dustpan_of_size:
-      mean: 53.33
-      std: 30.55
+      mean: 46.67
+      std: 11.55
     insert_onto_square_peg:
       mean: 6.67
       std: 11.55
@@ -140,26 +151,26 @@ evaluation:
       mean: 100.0
       std: 0.0
     put_item_in_drawer:
-      mean: 66.67
-      std: 11.55
+      mean: 73.33
+      std: 23.09
     put_money_in_safe:
-      mean: 53.33
-      std: 11.55
+      mean: 60.0
+      std: 20.0
     stack_cups:
-      mean: 20.0
-      std: 0.0
+      mean: 26.67
+      std: 11.55
     turn_tap:
       mean: 100.0
       std: 0.0
     close_drawer:
-      mean: 66.67
+      mean: 13.33
       std: 23.09
     open_jar:
       mean: 0.0
       std: 0.0
     pick_up_cup:
-      mean: 73.33
-      std: 30.55
+      mean: 86.67
+      std: 11.55
     phone_on_base:
       mean: 0.0
       std: 0.0
@@ -170,16 +181,16 @@ evaluation:
       mean: 0.0
       std: 0.0
     lamp_on:
-      mean: 33.33
-      std: 23.09
+      mean: 20.0
+      std: 20.0
     press_switch:
-      mean: 100.0
-      std: 0.0
-  date: '2026-12-25T08:04:32+00:00'
-  commit: 26f1c7b157df-dirty
+      mean: 86.67
+      std: 11.55
+  date: '2026-12-25T10:41:41+00:00'
+  commit: 4f603e17be7b-dirty
   runs:
-  - b100c-seen
-  - b100c-unseen
+  - b100d-seen
+  - b100d-unseen
 history:
 - step: 6333
   date: '2026-12-25T05:04:04+00:00'
@@ -190,6 +201,11 @@ history:
   date: '2026-12-25T08:04:32+00:00'
   evaluation: unseen 34.2 ± 5.2, seen 57.0 ± 5.1, overall 50.0 ± 2.0 (seen+unseen, 3 seeds x 5 episodes)
   note: second stint on a 2-core AVX2 machine (0.48 s/step undisturbed); lr at 0.32x its peak
+- step: 30000
+  date: '2026-12-25T10:41:41+00:00'
+  evaluation: unseen 25.8 ± 5.2, seen 58.1 ± 1.3, overall 48.2 ± 1.6 (seen+unseen, 3 seeds x 5 episodes)
+  note: 'schedule done (30,000 steps): seen 58.1 against 57.0 at step 20,085, within the seeds'' spread; unseen
+    fell 34.2 -> 25.8'
 config:
   scene_centre:
   - 0.0
@@ -219,7 +235,12 @@ config:
   zoom: 4.0
   stage2_noise: 0.03
   memory_size: 0
-status_note: 'two stints: 20,085 of 30,000 steps (0.55 and 0.48 s/step on 2 AVX2 cores); seen 57.0 (154/270) at step
-  20,085 against 50.0 (135/270) at 6,333 and 46.7 for bridgevla-seen; unseen 34.2 (41/120). Seen failures: 87 timeouts,
-  29 execution failures (unreachable poses). Resume with the card''s command on DEMOS = the 100-per-task set (45 min
-  to collect on 2 cores, 12 min more to build its samples); about 9,900 steps remain (~80 min here)'
+status_note: 'final: the 30,000-step schedule is done at 58.1% seen (goal 80%). Seen curve 50.0, 57.0, 58.1 at steps
+  6,333, 20,085, 30,000 (unseen 33.3, 34.2, 25.8): the last 10,000 steps, at a decaying learning rate, gained 1.1
+  points, within the seeds'' spread, so this size and recipe have plateaued. Fit on held-out demos is close to fit
+  on the training demos (benchmarks/diagnose_fit.py on close_jar, place_shape_in_shape_sorter and slide_block_to_color_target
+  at step 20,250: median position error 0.38 cm train, 0.40 cm held-out; under 2 cm 90% train, 85% held-out), so
+  more demos would not help much; one keyframe in ten off by over 2 cm compounds over an episode''s 5-8 keyframes,
+  and 92 of the 113 seen failures are timeouts (the policy keeps moving without finishing). What would lift it:
+  more capacity (dim 96 -> 192 or depth 4 -> 8; an A/B on the study tasks first), views larger than 64 px, or GPU
+  stints; the paper''s pretrained VLM backbone is out of reach here'
