@@ -79,9 +79,12 @@ def _options(ctx, param, values: tuple[str, ...]) -> dict[str, Any]:
 
 def _profile_option(f):
     return click.option("--profile", default=None, metavar="NAME",
-                        help="Artifact scale (smoke, quick, paper): build the demos, dataset, codebooks, adapters "
-                             "and policies the arms lack, cached under artifacts/, and use its seeds x episodes "
-                             "(--lexicon alone builds at the quick scale).")(f)
+                        help="Artifact scale (smoke, quick, paper): build what the arms lack at that scale, "
+                             "cached under the artifacts root ($LEXIBENCH_ARTIFACTS, else the checkout's artifacts/), "
+                             "and use its seeds x episodes. A LexiconVLA arm: the demos, AtomAction dataset, "
+                             "codebooks, adapter and code-conditioned policy; a trainable backbone's arm: its policy "
+                             "on the profile's demos; an untrainable one (random, expert): nothing. --lexicon alone "
+                             "builds at the quick scale.")(f)
 
 
 def _prepare_arms(arms, suite, profile: str | None, quiet: bool) -> dict[str, Any]:
@@ -492,11 +495,12 @@ def spec(suite_name, sim_options, as_json):
         sim.close()
     if data is None:
         raise LexibenchError(f"simulator {s.simulator!r} publishes no spec")
-    if as_json:
-        click.echo(json.dumps(data, indent=2))
-    else:
-        click.echo(yaml.safe_dump(data, sort_keys=False, width=110, allow_unicode=True,
-                                  default_flow_style=None).rstrip())
+    click.echo(json.dumps(data, indent=2) if as_json else spec_text(data))
+
+
+def spec_text(data: dict) -> str:
+    """The YAML ``lexibench spec`` prints (docs/spec.md holds it for the smoke suite)."""
+    return yaml.safe_dump(data, sort_keys=False, width=110, allow_unicode=True, default_flow_style=None).rstrip()
 
 
 @cli.command()

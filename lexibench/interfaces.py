@@ -139,7 +139,8 @@ class EpisodeContext:
     identity (``task.name``, ``task.sim_task``, its split, category and wordings, and the
     task in ``episode_key``) reaches only policies that declare ``privileged`` or
     ``sees_task``; every other policy gets :func:`public_context`: the episode's
-    instruction, env seed, keyframe budget and an opaque episode id.
+    instruction, a seed for its own randomness (not the scene's), the keyframe budget and an
+    opaque episode id.
     """
 
     task: TaskSpec
@@ -150,17 +151,37 @@ class EpisodeContext:
     simulator: "Simulator | None" = None
 
 
+#: Salt of the opaque episode ids, fresh in every process: an id cannot be recomputed from
+#: public names (the task's, the seed's), so it identifies nothing.
+_EPISODE_SALT = __import__("secrets").token_hex(16)
+
+
+def policy_seed(episode_key: str) -> int:
+    """The seed a non-privileged policy gets for its own randomness: derived from the episode's
+    seed and index only (the last two parts of ``task/seed/episode``), so it is the same on
+    every task and says nothing about which task this is, and a rerun draws the same numbers."""
+    import hashlib
+
+    parts = str(episode_key).split("/")
+    tail = "/".join(parts[-2:]) if len(parts) >= 3 else ""
+    return int.from_bytes(hashlib.sha256(f"lexibench-policy|{tail}".encode()).digest()[:4], "big")
+
+
 def public_context(context: EpisodeContext) -> EpisodeContext:
     """``context`` without anything that identifies the task beyond the instruction: a blank
     task (no name, simulator id, split, category, wordings or options; the keyframe budget
-    stays), an opaque ``episode_key`` (a hash, unique per episode) and no simulator."""
+    stays), ``env_seed`` replaced by :func:`policy_seed` (the scene's seed is a hash of the
+    task's name, so it could be inverted by trying every task), an opaque ``episode_key``
+    (unique per episode, salted per process so it cannot be inverted either) and no
+    simulator."""
     import dataclasses
     import hashlib
 
     blank = dataclasses.replace(context.task, name="", sim_task="", split="", category="", instruction="",
                                 variations=(), options={})
-    opaque = hashlib.sha256(f"lexibench-episode|{context.episode_key}".encode()).hexdigest()[:16]
-    return dataclasses.replace(context, task=blank, episode_key=opaque, simulator=None)
+    opaque = hashlib.sha256(f"lexibench-episode|{_EPISODE_SALT}|{context.episode_key}".encode()).hexdigest()[:16]
+    return dataclasses.replace(context, task=blank, env_seed=policy_seed(context.episode_key), episode_key=opaque,
+                               simulator=None)
 
 
 def context_for(policy: "Policy", context: EpisodeContext) -> EpisodeContext:

@@ -40,10 +40,36 @@ def _identifying(ctx) -> list[str]:
 def test_the_public_context_names_no_task():
     ctx = public_context(_context())
     assert _identifying(ctx) == [] and ctx.simulator is None
-    assert ctx.instruction == "pull the drawer open" and ctx.env_seed == 5 and ctx.max_keyframes == 7
+    assert ctx.instruction == "pull the drawer open" and ctx.max_keyframes == 7
     assert ctx.task.max_keyframes == 7 and ctx.episode_key and ctx.episode_key != "open_drawer/0/3"
     other = public_context(dataclasses.replace(_context(), episode_key="open_drawer/0/4"))
     assert other.episode_key != ctx.episode_key  # still unique per episode
+
+
+def test_nothing_in_the_public_context_inverts_to_the_task():
+    """The scene's env seed and the runner's episode key are hashes of public names; a policy that
+    tries every task of every suite must not get the task back from what it is handed."""
+    import hashlib
+
+    from lexibench.protocol import EpisodeKey, derive_env_seed
+    from lexibench.suite import find_suites, resolve_suite
+
+    tasks = sorted({(s, t.name) for s in find_suites() for t in resolve_suite(s).tasks})
+    seen = []
+    for suite, name in tasks[:40] + [("smoke", "open_drawer")]:
+        key = EpisodeKey(name, 2, 3)
+        full = EpisodeContext(task=dataclasses.replace(TASK, name=name), instruction="pull the drawer open",
+                              env_seed=derive_env_seed(suite, name, 2, 3), episode_key=str(key), max_keyframes=7)
+        ctx = public_context(full)
+        candidates = {derive_env_seed(s, t, 2, 3) for s, t in tasks}
+        assert ctx.env_seed not in candidates
+        hashes = {hashlib.sha256(f"lexibench-episode|{t}/2/3".encode()).hexdigest()[:16] for _, t in tasks}
+        assert ctx.episode_key not in hashes and name not in ctx.episode_key
+        seen.append(dataclasses.replace(ctx, episode_key=""))
+    # the same episode of two tasks is handed the same context (but its opaque id)
+    assert all(c == seen[0] for c in seen)
+    # a rerun of the episode gets the same seed for its own randomness
+    assert public_context(dataclasses.replace(_context(), episode_key="x/2/3")).env_seed == seen[0].env_seed
 
 
 def test_who_sees_what():

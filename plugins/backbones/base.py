@@ -106,6 +106,7 @@ class KeyframeBackbone(nn.Module):
         (``n_extra`` 0) or append them (``append`` mode); returns (tokens, n_extra)."""
         if not self.injection_active(batch):
             return tokens, 0
+        self.codes_read = True  # what training checks after its first step (``training.check_codes_read``)
         tokens = self.injector.modulate(tokens, batch)
         extra = self.injector.extra_tokens(batch)
         if extra is None:

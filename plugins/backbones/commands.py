@@ -11,20 +11,39 @@ from pathlib import Path
 import click
 
 
-def _default_demos() -> str:
-    return os.environ.get("LEXIBENCH_DEMOS", "demos/atomaction")
+def _default_demos(suite_name: str) -> str:
+    """``$LEXIBENCH_DEMOS``, else where ``lexibench demos collect --suite SUITE`` writes by
+    default: ``<artifacts>/demos/<suite>`` (``lexibench.paths.artifacts_root``)."""
+    from lexibench.paths import artifacts_root
+    from lexibench.suite import resolve_suite
+
+    env = os.environ.get("LEXIBENCH_DEMOS")
+    return env if env else str(artifacts_root() / "demos" / resolve_suite(suite_name).name)
+
+
+def training_tasks(suite) -> list[str]:
+    """The tasks a policy trains on: the suite's seen ones (its unseen tasks are what it is
+    evaluated on without training)."""
+    from lexibench.errors import LexibenchError
+
+    names = [t.name for t in suite.tasks if t.split != "unseen"]
+    if not names:
+        raise LexibenchError(f"suite {suite.name!r} has no seen tasks to train on (every task is split: unseen)")
+    return names
 
 
 @click.command("policy")
 @click.option("--backbone", required=True, help="Trainable backbone (rvt, rvt2, ...).")
 @click.option("--suite", "suite_name", default="seen", show_default=True, help="Suite whose tasks to train on.")
 @click.option("--demos", "demos_dir", default=None,
-              help="Directory of <task>.h5 demo files [default: $LEXIBENCH_DEMOS or demos/atomaction].")
+              help="Directory of <task>.h5 demo files [default: $LEXIBENCH_DEMOS, else <artifacts>/demos/SUITE, where "
+                   "`demos collect --suite SUITE` writes].")
 @click.option("--per-task", type=click.IntRange(min=1), default=None, help="Demos per task (default: all).")
 @click.option("--steps", type=click.IntRange(min=1), default=None, help="Optimizer steps (cosine learning-rate decay).")
 @click.option("--minutes", type=click.FloatRange(min=0.01), default=None, help="Training time budget (LR decays by elapsed time; use --steps to compare arms).")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), default=None,
-              help="Checkpoint directory [default: artifacts/policies/<backbone>/<suite>-<hash>].")
+              help="Checkpoint directory [default: <artifacts>/policies/<backbone>/<suite>-<hash>; the artifacts "
+                   "root: $LEXIBENCH_ARTIFACTS, else the checkout's artifacts/].")
 @click.option("--resume", is_flag=True, help="Continue the checkpoint in the output directory.")
 @click.option("--subtask-codes", is_flag=True,
               help="Train the LexiconVLA arm: subtask instructions + frozen VQAA codes through the injector.")
@@ -76,7 +95,7 @@ def train_policy(backbone, suite_name, demos_dir, per_task, steps, minutes, out_
     from lexibench.errors import LexibenchError
 
     try:
-        _train(backbone, suite_name, demos_dir or _default_demos(), per_task, steps, minutes, out_dir, resume,
+        _train(backbone, suite_name, demos_dir or _default_demos(suite_name), per_task, steps, minutes, out_dir, resume,
                subtask_codes, lexicon_dir, codes_file, subtask_only, adapter_dir, wording, batch_size, lr, seed,
                not no_augment, parse_options(options), threads, quiet, device=device, stop_after=stop_after,
                zoo_entry=zoo_entry, init_from=init_from, segments=segments,
@@ -164,7 +183,7 @@ def _train(backbone, suite_name, demos_dir, per_task, steps, minutes, out_dir, r
     if codes is not None:
         scheduler_options = codes.check_segments(segments, scheduler_options or {})
     opened = codes.open_retrieval(adapter_dir, lexicon_dir) if adapter_dir else None
-    files, missing = demo_files(demos_dir, [t.name for t in suite.tasks])
+    files, missing = demo_files(demos_dir, training_tasks(suite))
     log = (lambda s: None) if quiet else click.echo
     if not files:
         raise LexibenchError(f"no demo files for suite {suite.name!r} in {demos_dir} (expected <task>.h5)")

@@ -50,7 +50,8 @@ def register_commands(cli):
 @hookimpl
 def prepare_arms(arms, suite, profile, progress):
     """Point the run's trainable arms that have no ``checkpoint`` option and no checkpoint of
-    the user's own for their suite at their model-zoo entry (``checkpoint=zoo:NAME``, so the
+    the user's own for their training suite (``suite`` option: the run's own suite when the
+    user trained one on it, else ``seen``) at their model-zoo entry (``checkpoint=zoo:NAME``, so the
     manifest names it), announcing each in one line with the card's measured numbers."""
     from .registry import descriptions
 
@@ -63,8 +64,14 @@ def prepare_arms(arms, suite, profile, progress):
             continue
         from lexibench import zoo
 
-        from .policy import resolve_checkpoint
+        from .policy import resolve_checkpoint, trained_checkpoint
 
+        run_suite = getattr(suite, "name", str(suite))
+        if "suite" not in opts and run_suite not in ("seen", "unseen") and not opts.get("checkpoint") and \
+                trained_checkpoint(arm.backbone, run_suite, bool(opts.get("subtask_codes", False))) is not None:
+            # a policy trained with `train policy --suite RUN_SUITE` (e.g. smoke) serves that suite's runs
+            opts["suite"] = run_suite
+            progress(f"{arm.name}: using the checkpoint trained with --suite {run_suite}")
         try:
             path, source = resolve_checkpoint(arm.backbone, opts.get("checkpoint"), str(opts.get("suite", "seen")),
                                               bool(opts.get("subtask_codes", False)))

@@ -209,7 +209,7 @@ def resolve_checkpoint(name: str, checkpoint: str | Path | None, suite: str, sub
     raise LexibenchError(
         f"no trained {name} checkpoint for suite {suite!r} under {policies_dir(name)} and no zoo entry; train one "
         f"with `lexibench train policy --backbone {name} --suite {suite} --demos DIR --minutes 15{flag}` "
-        f"or pass --backbone-option checkpoint=PATH")
+        f"or pass --backbone-option checkpoint=PATH (or suite=NAME for one trained with --suite NAME)")
 
 
 def default_checkpoint(name: str, suite: str, subtask_codes: bool = False) -> Path:

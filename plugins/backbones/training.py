@@ -149,7 +149,19 @@ def build_model(name: str, config: Mapping[str, Any] | Any, injector: Mapping[st
     cls = model_class(name)
     cfg = config if not isinstance(config, Mapping) else cls.config_cls.from_dict(dict(config))
     inj = injector if injector is None or isinstance(injector, InjectorConfig) else InjectorConfig.from_dict(injector)
-    return cls(cfg, inj)
+    model = cls(cfg, inj)
+    if inj is not None and getattr(model, "injector", None) is None:
+        raise LexibenchError(f"backbone {name!r} cannot take codes: its __init__ never calls "
+                             "self.build_injector(width) (CONTRIBUTING, 'Taking codes')")
+    return model
+
+
+def check_codes_read(model: Any, batch: Mapping[str, Any]) -> None:
+    """After a forward pass over ``batch``: a model trained with codes must have passed its
+    tokens through the injector, else it would train (and be evaluated) on codes it ignores."""
+    if model.injection_active(batch) and not getattr(model, "codes_read", False):
+        raise LexibenchError(f"backbone {model.name!r} cannot take codes: it builds an injector but its forward "
+                             "never calls self.inject_tokens(tokens, batch) (CONTRIBUTING, 'Taking codes')")
 
 
 def load_checkpoint(ckpt_dir: str | Path, optimizer: Any = None, model: Any = None, restore_rng: bool = False):
@@ -349,6 +361,8 @@ def train(name: str, samples: SampleSet, config: Any, out_dir: str | Path, optio
             with autocast:
                 out_t = model(batch)
                 loss, metrics = model.compute_loss(batch, out_t)
+            if step == first_step:
+                check_codes_read(model, batch)
             optim.zero_grad(set_to_none=True)
             loss.backward()
             torch.nn.utils.clip_grad_norm_(model.parameters(), 5.0)

@@ -725,7 +725,8 @@ def demos() -> None:
 @click.option("--workers", type=click.IntRange(min=1), default=1, show_default=True,
               help="Worker processes (tasks are split between them).")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), default=None,
-              help="Output directory [default: demos/<suite>].")
+              help="Output directory [default: <artifacts>/demos/SUITE: $LEXIBENCH_ARTIFACTS, else the checkout's "
+                   "artifacts/, else ~/.cache/lexibench].")
 @click.option("--task", "tasks", multiple=True, help="Collect only these tasks (repeatable).")
 @click.option("--max-attempts", type=click.IntRange(min=1), default=None,
               help=f"Seeds to try per task before giving up [default: {DEFAULT_ATTEMPTS_PER_DEMO} x per-task].")
@@ -749,7 +750,12 @@ def collect_cmd(suite_name: str, per_task: int, workers: int, out_dir: str | Non
     except LexibenchError as exc:
         raise input_error(exc) from None
     overrides = parse_options(sim_options)
-    out = Path(out_dir) if out_dir else Path("demos") / suite.name
+    if out_dir:
+        out = Path(out_dir)
+    else:
+        from lexibench.paths import artifacts_root
+
+        out = artifacts_root() / "demos" / suite.name
     unknown = sorted(set(tasks) - {t.name for t in suite.tasks})
     if unknown:
         raise input_error(f"suite {suite.name!r} has no task {', '.join(unknown)}")

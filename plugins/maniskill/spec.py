@@ -12,9 +12,11 @@ from typing import Any
 
 from .execution import GRIPPER_STEPS, POSITION_TOLERANCE, ROTATION_TOLERANCE_DEG
 
-#: The Franka Panda's reach from its shoulder (Franka's data sheet), and where the robot stands.
+#: The Franka Panda's reach from its shoulder (Franka's data sheet), where the robot stands,
+#: and its shoulder (the joint-2 axis, 0.333 m above the base: Franka's kinematics, d1).
 PANDA_REACH_M = 0.855
 ROBOT_BASE_XYZ = (-0.615, 0.0, 0.0)
+PANDA_SHOULDER_XYZ = (-0.615, 0.0, 0.333)
 
 
 def _hw(image_size: Any) -> tuple[int, int]:
@@ -86,10 +88,11 @@ def simulator_spec(sim: Any) -> dict[str, Any]:
                      "timed_out": "the motion used up max_steps_per_keyframe before reaching the pose"},
         "workspace_bounds": {"low": lo, "high": hi, "unit": "m", "frame": "world",
                              "note": "the point-cloud crop (sim option workspace_bounds)"},
-        "reachable_region": {"robot_base": list(ROBOT_BASE_XYZ), "reach_m": PANDA_REACH_M,
-                             "note": "Franka Panda standing at robot_base facing +x; poses beyond reach_m of its "
-                                     "shoulder, or that IK cannot solve with the gripper's orientation, are "
-                                     "unreachable"},
+        "reachable_region": {"robot_base": list(ROBOT_BASE_XYZ), "shoulder": list(PANDA_SHOULDER_XYZ),
+                             "reach_m": PANDA_REACH_M,
+                             "note": "Franka Panda standing at robot_base facing +x; poses farther than reach_m "
+                                     "from its shoulder, or that IK cannot solve with the gripper's orientation, "
+                                     "are unreachable"},
         "success": "the task's own predicate, evaluated after every keyframe",
     }
     return {"simulator": sim.name, "observation": observation, "action": action, "execution": execution}

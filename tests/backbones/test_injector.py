@@ -233,3 +233,35 @@ def test_append_mode_of_old_checkpoints_is_kept():
     assert InjectorConfig.from_dict({"code_dim": 8, "mode": "gated"}).mode == "gated"
     with pytest.raises(ValueError, match="gated"):
         InjectorConfig(mode="film")
+
+
+class _NoInjector(RVT):
+    """A model that forgets to build the injector."""
+
+    def build_injector(self, d_model):
+        pass
+
+
+class _IgnoresCodes(RVT):
+    """A model that builds the injector but never passes its tokens through it."""
+
+    def inject_tokens(self, tokens, batch):
+        return tokens, 0
+
+
+@pytest.mark.parametrize("cls, match", [(_NoInjector, "never calls self.build_injector"),
+                                        (_IgnoresCodes, "never calls self.inject_tokens")])
+def test_a_model_that_ignores_its_codes_is_refused(cls, match, tiny_rvt_config, synthetic, lang_table, tmp_path,
+                                                   monkeypatch):
+    from lexibench.errors import LexibenchError
+    from lexibench_plugins.backbones import registry, training
+
+    monkeypatch.setattr(registry, "model_class", lambda name: cls)
+    options = training.TrainOptions(steps=2, batch_size=2, seed=0)
+    with pytest.raises(LexibenchError, match=match):
+        training.train("mine", synthetic, tiny_rvt_config, tmp_path / "ckpt", options,
+                       injector=InjectorConfig(code_dim=8, num_detail=2), conditioning=_codes(len(synthetic)),
+                       lang=lang_table, progress=False, log=lambda _: None)
+    # without codes it trains as before
+    training.train("mine", synthetic, tiny_rvt_config, tmp_path / "plain", options, lang=lang_table, progress=False,
+                   log=lambda _: None)

@@ -183,3 +183,14 @@ def test_default_checkpoint_prefers_finished_runs(tmp_path, monkeypatch, tiny_rv
     assert default_checkpoint("rvt", "seen") == root / "seen-aaa"
     with pytest.raises(LexibenchError, match="--subtask-codes"):
         default_checkpoint("rvt", "seen", subtask_codes=True)
+
+
+def test_train_policy_trains_on_the_seen_tasks_only():
+    from lexibench.errors import LexibenchError
+    from lexibench.suite import resolve_suite
+    from lexibench_plugins.backbones.commands import training_tasks
+
+    assert training_tasks(resolve_suite("smoke")) == ["pick_cube", "stack_cube"]  # not push_cube (unseen)
+    assert len(training_tasks(resolve_suite("seen"))) == 18
+    with pytest.raises(LexibenchError, match="no seen tasks"):
+        training_tasks(resolve_suite("unseen"))

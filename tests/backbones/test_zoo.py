@@ -100,6 +100,28 @@ def test_checkpoint_resolution_order(tmp_path, monkeypatch, tiny_rvt_config, syn
         resolve_checkpoint("rvt", "zoo:nope", "seen")
 
 
+def test_a_run_of_a_suite_the_user_trained_on_uses_that_training(tmp_path, monkeypatch, tiny_rvt_config, synthetic,
+                                                                  lang_table):
+    """`train policy --suite smoke` then `run --suite smoke`: the run picks the smoke training, naming it."""
+    from lexibench.protocol import ArmConfig
+    from lexibench.suite import resolve_suite
+    from lexibench_plugins.backbones.plugin import prepare_arms
+    from lexibench_plugins.backbones.training import TrainOptions, train
+
+    monkeypatch.setenv("LEXIBENCH_ARTIFACTS", str(tmp_path / "art"))
+    own = tmp_path / "art" / "policies" / "rvt" / "smoke-abc"
+    train("rvt", synthetic, tiny_rvt_config, own, TrainOptions(steps=1, batch_size=4, save_every=0),
+          lang=lang_table, progress=False, log=lambda s: None)
+    lines: list[str] = []
+    arm = ArmConfig(name="rvt", backbone="rvt")
+    prepare_arms([arm], resolve_suite("smoke"), None, lines.append)
+    assert arm.backbone_options["suite"] == "smoke" and "trained with --suite smoke" in lines[0]
+    # a seen-suite run keeps looking for a seen training (and finds none here)
+    other = ArmConfig(name="rvt", backbone="rvt")
+    prepare_arms([other], resolve_suite("seen"), None, lines.append)
+    assert "suite" not in other.backbone_options
+
+
 def _cli(*args, env=None):
     return subprocess.run([sys.executable, "-m", "lexibench", *args], capture_output=True, text=True,
                           env={**os.environ, **(env or {})}, timeout=120)

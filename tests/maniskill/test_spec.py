@@ -28,7 +28,9 @@ def _section(text: str, title: str) -> str:
 def test_contributing_documents_every_field_of_the_spec(spec):
     doc = _section((ROOT / "CONTRIBUTING.md").read_text(), "## What a policy receives and returns")
     obs, act = spec["observation"], spec["action"]
-    names = list(obs) + list(obs["proprio"]) + list(obs["cameras"]["per_camera"]) + list(act)
+    names = (list(obs) + list(obs["proprio"]) + list(obs["cameras"]["per_camera"]) + list(act)
+             + list(spec["execution"]) + [k for k in spec["execution"]["reachable_region"] if k != "note"]
+             + ["enabled"])
     missing = [n for n in names if f"`{n}`" not in doc]
     assert not missing, f"CONTRIBUTING.md does not document {missing}"
     # and the spec names exactly the dataclasses' fields
@@ -37,6 +39,22 @@ def test_contributing_documents_every_field_of_the_spec(spec):
     assert set(obs) == {f.name for f in dataclasses.fields(Observation)}
     assert set(act) == {f.name for f in dataclasses.fields(KeyframeAction)}
     assert spec["execution"]["max_steps_per_keyframe"] == 300 and "300" in doc
+
+
+def test_docs_spec_page_is_the_smoke_suites_spec():
+    """docs/spec.md holds, character for character, what `lexibench spec --suite smoke` prints."""
+    from lexibench.cli import spec_text
+    from lexibench.suite import resolve_suite
+    from lexibench_plugins.maniskill.simulator import ManiSkillSimulator
+
+    sim = ManiSkillSimulator(**resolve_suite("smoke").simulator_options)
+    try:
+        text = spec_text(sim.spec())
+    finally:
+        sim.close()
+    page = (ROOT / "docs" / "spec.md").read_text()
+    block = page.split("```yaml\n", 1)[1].split("\n```", 1)[0]
+    assert block == text, "docs/spec.md is stale: regenerate it from `lexibench spec --suite smoke`"
 
 
 def test_the_cli_prints_the_spec_as_json():

@@ -177,7 +177,7 @@ def pretrain(model: Any, data: dict[str, Any], steps: int, batch_size: int = 16,
 @click.option("--backbone", default="bridgevla", show_default=True, type=click.Choice(["bridgevla", "bridgevla_pp"]))
 @click.option("--suite", "suite_name", default="seen", show_default=True)
 @click.option("--demos", "demos_dir", default=None,
-              help="Directory of <task>.h5 demo files [default: $LEXIBENCH_DEMOS or demos/atomaction].")
+              help="Directory of <task>.h5 demo files [default: $LEXIBENCH_DEMOS, else <artifacts>/demos/SUITE].")
 @click.option("--per-task", type=click.IntRange(min=1), default=None)
 @click.option("--steps", type=click.IntRange(min=1), required=True)
 @click.option("--batch-size", type=click.IntRange(min=1), default=16, show_default=True)
@@ -212,7 +212,7 @@ def train_heatmaps(backbone, suite_name, demos_dir, per_task, steps, batch_size,
     cfg = replace(cfg, **{k: tuple(v) if isinstance(v, list) else v for k, v in overrides.items()})
     from ..commands import _default_demos
 
-    demos_dir = demos_dir or _default_demos()
+    demos_dir = demos_dir or _default_demos(suite_name)
     files, missing = demo_files(demos_dir, [t.name for t in resolve_suite(suite_name).tasks])
     if not files:
         raise LexibenchError(f"no demo files for suite {suite_name!r} in {demos_dir}")
