@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import os
+import pickle
 import signal
 import sys
 from pathlib import Path
@@ -19,6 +20,7 @@ import yaml
 from . import __version__
 from .errors import LexibenchError
 from .limits import DEFAULT_EPISODE_TIMEOUT_S
+from .options import FiniteFloatRange
 
 EXPORT_FORMATS = ("markdown", "latex", "csv", "json")
 
@@ -117,14 +119,35 @@ def _tasks(ctx, param, value: str | None):
     tasks = tuple(t.strip() for t in value.split(",") if t.strip())
     if not tasks:
         raise click.BadParameter(f"expected comma-separated task names, got {value!r}")
+    twice = sorted({t for t in tasks if tasks.count(t) > 1})
+    if twice:
+        raise click.BadParameter(f"task(s) named twice: {', '.join(twice)}")
     return tasks
 
 
 def _run_id(ctx, param, value: str | None):
     # a run id names a directory under the results root; a path would leave it (--out takes paths)
-    if value is not None and (not value.strip() or value in (".", "..") or "/" in value or os.sep in value):
-        raise click.BadParameter(f"expected a plain name (a directory goes to --out), got {value!r}")
+    if value is not None and (not value.strip() or value in (".", "..") or "/" in value or os.sep in value
+                              or not value.isprintable() or _undecodable(value)):
+        raise click.BadParameter(f"expected a plain, printable name (a directory goes to --out), got {value!r}")
     return value
+
+
+def _undecodable(value: str) -> bool:
+    """Whether ``value`` came from bytes that are not UTF-8 (surrogate escapes)."""
+    try:
+        value.encode("utf-8")
+    except UnicodeEncodeError:
+        return True
+    return False
+
+
+def _out_dir(ctx, param, value: str | None):
+    if value is not None and (not value.strip() or _undecodable(value) or not value.isprintable()):
+        raise click.BadParameter(f"expected a directory path, got {value!r}")
+    return value
+
+
 
 
 def ensure_group(cli: click.Group, name: str, help_text: str) -> click.Group:
@@ -203,16 +226,17 @@ def _run_common(f):
         click.option("--executor", "executor_kind", type=click.Choice(["local", "ray"]), default="local",
                      show_default=True, help="local: serial or a process pool; ray: Ray actors."),
         click.option("--address", help="Ray cluster address (default: a private local cluster on loopback)."),
-        click.option("--ray-num-cpus", type=click.FloatRange(min=0, min_open=True), default=1.0, show_default=True,
+        click.option("--ray-num-cpus", type=FiniteFloatRange(min=0, min_open=True), default=1.0, show_default=True,
                      help="CPUs per Ray worker."),
-        click.option("--ray-num-gpus", type=click.FloatRange(min=0), default=0.0, show_default=True,
+        click.option("--ray-num-gpus", type=FiniteFloatRange(min=0), default=0.0, show_default=True,
                      help="GPUs (or a fraction) per Ray worker, for policy inference."),
-        click.option("--episode-timeout", type=click.FloatRange(min=0), default=DEFAULT_EPISODE_TIMEOUT_S,
+        click.option("--episode-timeout", type=FiniteFloatRange(min=0), default=DEFAULT_EPISODE_TIMEOUT_S,
                      show_default=True, metavar="SECONDS", help="Wall-clock limit of one episode; past it the episode is recorded "
                                              "as wall_timeout and the run goes on (0: no limit)."),
-        click.option("--out", type=click.Path(file_okay=False), help="Run directory (default: results/RUN_ID)."),
+        click.option("--out", type=click.Path(file_okay=False), callback=_out_dir,
+                     help="Run directory (default: $LEXIBENCH_RESULTS/RUN_ID, else results/RUN_ID)."),
         click.option("--run-id", callback=_run_id, help="Run id; an existing run with this id is resumed."),
-        click.option("--resume", is_flag=True, help="Complete an existing run of the same command."),
+        click.option("--resume", is_flag=True, help="Complete an existing run of the same command (starts it when --out holds none, so one command both starts and completes a run)."),
         click.option("--sim-option", "sim_options", multiple=True, callback=_options, metavar="KEY=VALUE",
                      help="Simulator option (repeatable), overriding the suite's simulator_options."),
         click.option("--quiet", is_flag=True, help="No progress display and no tables."),
@@ -274,11 +298,15 @@ def _execute(suite_name, seeds, episodes, task_names, workers, executor_kind, ad
     if as_json:
         tables = build_tables([str(run_dir)])
         click.echo(json.dumps({"run_dir": str(run_dir), "planned": summary.planned, "completed": summary.completed,
-                               "ran": summary.ran, "status": summary.status, **to_json(tables)}, indent=2, default=str))
+                               "ran": summary.ran, "status": summary.status, "crashed": summary.crashed,
+                               **to_json(tables)}, indent=2, default=str))
     elif not quiet:
         if summary.completed:
             click.echo(render_text(build_tables([str(run_dir)])))
         click.echo(f"run directory: {run_dir} ({summary.completed}/{summary.planned} episodes, {summary.status})")
+    if summary.crashed:  # even with --quiet: these episodes have no result yet
+        click.echo(f"{summary.crashed} episode(s) lost to worker crashes after retries (recorded as worker_crashed, "
+                   "left out of the tables); rerun the command with --resume to run them again", err=True)
     if summary.third_party_lines and not as_json:
         from .thirdparty import LOG_NAME
 
@@ -375,10 +403,11 @@ def table(runs, baseline, references, markdown):
     if not runs and not references:
         raise LexibenchError("give at least one run directory or --reference NAME")
     fmt = "github" if markdown else "simple"
+    rendered = [render_reference(ref, fmt) for ref in references]  # an unknown name fails before any table
     if runs:
         click.echo(render_text(_tables(runs, baseline), fmt))
-    for ref in references:
-        click.echo(render_reference(ref, fmt))
+    for text in rendered:
+        click.echo(text)
 
 
 @cli.command()
@@ -402,7 +431,7 @@ def report(runs, output, baseline):
     """Write one static HTML page: tables, ablation, plots, provenance, episodes with videos."""
     from .html_report import write_report
 
-    path = write_report(list(runs), output, baseline)
+    path = write_report(list(runs), output, baseline, warn=lambda line: click.echo(line, err=True))
     click.echo(f"report written to {path}")
 
 
@@ -622,11 +651,13 @@ def zoo_show(name):
 
 @zoo.command("validate")
 def zoo_validate():
-    """Validate every card against the schema (exit 2 on the first invalid one)."""
+    """Validate every card against the schema and every weights file as safetensors (no pickles);
+    exit 2 on the first invalid one."""
     from . import zoo as zoo_mod
 
     cards = zoo_mod.entries()
-    click.echo(f"{len(cards)} zoo card(s) valid under {zoo_mod.zoo_root()}")
+    files = sum(zoo_mod.check_weights(zoo_mod.entry_dir(c["name"])) for c in cards)
+    click.echo(f"{len(cards)} zoo card(s) and {files} safetensors file(s) valid under {zoo_mod.zoo_root()}")
 
 
 @zoo.command("record")
@@ -649,11 +680,31 @@ def zoo_record(name, runs, step, note):
         if m.get("completed", 0) < m.get("planned", 0):
             raise LexibenchError(f"run {r} is incomplete ({m.get('completed')}/{m.get('planned')} episodes): "
                                  "finish it with --resume first")
+        _check_runs_evaluated(r, m, card)
         commands.append(_run_command(m["config"]))
     command = " && ".join(commands)
     ev = zoo_mod.evaluation_from_runs(runs, command, step)
     card = zoo_mod.record_evaluation(name, ev, note)
     click.echo(zoo_mod.summary(card))
+
+
+def _check_runs_evaluated(run: str, manifest: dict, card: dict) -> None:
+    """A run recorded into a card must have evaluated that entry: its one arm runs the card's
+    backbone from ``checkpoint=zoo:NAME`` (or the entry's folder)."""
+    from . import zoo as zoo_mod
+
+    arms = manifest.get("config", {}).get("arms") or []
+    if len(arms) != 1:
+        raise LexibenchError(f"run {run} holds {len(arms)} arms; zoo record takes runs of one arm")
+    arm = arms[0]
+    if card.get("backbone") and arm.get("backbone") != card["backbone"]:
+        raise LexibenchError(f"run {run} evaluated backbone {arm.get('backbone')!r}, not entry {card['name']!r}'s "
+                             f"{card['backbone']!r}")
+    ckpt = str((arm.get("backbone_options") or {}).get("checkpoint", ""))
+    entry = zoo_mod.entry_dir(card["name"])
+    if ckpt != f"zoo:{card['name']}" and (not ckpt or Path(ckpt).resolve() != entry.resolve()):
+        raise LexibenchError(f"run {run} did not evaluate entry {card['name']!r} (its checkpoint option is "
+                             f"{ckpt or 'not set'}; run with --backbone-option checkpoint=zoo:{card['name']})")
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -678,11 +729,23 @@ def main(argv: list[str] | None = None) -> None:
     except LexibenchError as exc:
         if debug:
             raise
-        click.echo(f"Error: {exc}", err=True)
+        click.echo(f"Error: {' '.join(str(exc).split())}", err=True)  # one line, whatever a library put in it
         sys.exit(exc.exit_code)
+    except pickle.UnpicklingError as exc:  # a weights file that is not tensors only: refused, nothing ran
+        if debug:
+            raise
+        click.echo("Error: a weights file holds more than tensors (a pickle with code or objects); it was not loaded "
+                   f"and nothing in it ran ({type(exc).__name__}); use weights from a source you trust", err=True)
+        sys.exit(2)
     except KeyboardInterrupt:
         click.echo("interrupted: finished episodes are kept; rerun with --resume to complete the run", err=True)
         sys.exit(130)
+    except OSError as exc:  # a path that cannot be read or written (under a file, unwritable, /proc, too long)
+        if debug:
+            raise
+        where = f": {exc.filename}" if getattr(exc, "filename", None) else ""
+        click.echo(f"Error: {exc.strerror or exc}{where}", err=True)
+        sys.exit(2)
     except Exception as exc:  # a bug: still one line, with a way to get the traceback
         if debug:
             raise

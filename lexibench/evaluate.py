@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import re
 from dataclasses import dataclass
@@ -14,11 +15,11 @@ from .executors import Executor, make_executor
 from .plugins import Registry, get_registry
 from .progress import NullProgress, TaskProgress
 from .protocol import ArmConfig, RunConfig, pending_items
-from .store import RunStore, environment_info
+from .store import INFRASTRUCTURE_REASONS, RunStore, environment_info
 from .video import RecordingRequest, mark_items, save_video
 
 #: Record reasons that ``--resume`` runs again (the worker died, the policy did nothing wrong).
-RERUN_REASONS = ("worker_crashed",)
+RERUN_REASONS = INFRASTRUCTURE_REASONS
 
 
 def results_root() -> Path:
@@ -117,6 +118,7 @@ class RunSummary:
     ran: int
     status: str
     third_party_lines: int = 0  # lines in the run's third-party log (thirdparty.LOG_NAME)
+    crashed: int = 0  # episodes recorded as lost to a worker crash (``--resume`` runs them again)
 
 
 def plugin_provenance(registry: Registry) -> list[dict[str, Any]]:
@@ -139,6 +141,10 @@ def evaluate(config: RunConfig, run_dir: Path, workers: int = 1, show_progress: 
     notes the limit of the executor that runs.
     """
     registry = registry or get_registry()
+    from .redact import remember_secrets
+
+    # the arms' credential values are scrubbed wherever they turn up in a record
+    remember_secrets([dataclasses.asdict(arm) for arm in config.arms] + [dict(config.simulator_options)])
     # Resolve names before any process starts, so a typo fails in a second with one line.
     check_names(registry, config.simulator, config.arms, config.simulator_options)
     check_run_dir(run_dir)
@@ -166,7 +172,7 @@ def evaluate(config: RunConfig, run_dir: Path, workers: int = 1, show_progress: 
 
 def _evaluate(config, store, plan, planned, items, executor, run_dir, show_progress, on_record, log_path,
               before, registry, execution) -> RunSummary:
-    ran = 0
+    ran = crashed = 0
     status = "interrupted"
     with executor:
         if items:
@@ -187,6 +193,7 @@ def _evaluate(config, store, plan, planned, items, executor, run_dir, show_progr
                 for record in executor.run(items):
                     store.append(save_video(record, run_dir))
                     ran += 1
+                    crashed += record.get("reason") in RERUN_REASONS
                     view.update(record)
                     if on_record is not None:
                         on_record(record)
@@ -196,4 +203,4 @@ def _evaluate(config, store, plan, planned, items, executor, run_dir, show_progr
             if lines:
                 store.manifest["third_party_log"] = {"file": thirdparty.LOG_NAME, "lines": lines}
             store.close(status)
-    return RunSummary(run_dir, planned, store.manifest["completed"], ran, status, lines - before)
+    return RunSummary(run_dir, planned, store.manifest["completed"], ran, status, lines - before, crashed)

@@ -246,6 +246,16 @@ def _thread_env(threads: int):
                 os.environ[n] = v
 
 
+#: Fresh workers tried in place of a lost one before the run gives up.
+REPLACEMENT_TRIES = 3
+
+
+class _WorkerDied(LexibenchError):
+    """A worker process ended before it was ready (killed, out of memory)."""
+
+    exit_code = 1  # not the user's input
+
+
 class ProcessPoolExecutor(Executor):
     """N spawned worker processes; the driver hands each idle worker its next shard.
 
@@ -287,8 +297,8 @@ class ProcessPoolExecutor(Executor):
             kind, payload = self.conns[wid].recv()
         except (EOFError, OSError):
             self.procs[wid].join(timeout=5)
-            raise LexibenchError(f"a worker process died while building the simulator and policies "
-                                 f"(exit code {self.procs[wid].exitcode})") from None
+            raise _WorkerDied(f"a worker process died while building the simulator and policies "
+                              f"(exit code {self.procs[wid].exitcode})") from None
         if kind == "init_error":
             raise LexibenchError(payload.splitlines()[0] if payload else "a worker failed to start")
         self.idle.append(wid)
@@ -356,11 +366,22 @@ class ProcessPoolExecutor(Executor):
                 dispatch(self.idle.pop(0))
 
     def _replace(self, dispatch) -> None:
-        """A fresh worker in place of a lost one, handed the next shard."""
-        new = self._spawn()
-        self._await_ready(new)
-        self.idle.remove(new)
-        dispatch(new)
+        """A fresh worker in place of a lost one, handed the next shard. A replacement that dies
+        while starting (killed like the one it replaces) is replaced again, up to
+        :data:`REPLACEMENT_TRIES` times; a worker that reports a build error fails the run."""
+        for attempt in range(REPLACEMENT_TRIES):
+            new = self._spawn()
+            try:
+                self._await_ready(new)
+            except _WorkerDied:
+                self.procs.pop(new, None)
+                self.conns.pop(new).close()
+                if attempt == REPLACEMENT_TRIES - 1:
+                    raise
+                continue
+            self.idle.remove(new)
+            dispatch(new)
+            return
 
     def _hung(self, holding: dict[int, list[WorkItem]]) -> list[int]:
         """Workers holding an episode that have not answered for the limit plus its grace."""

@@ -34,7 +34,7 @@ import math
 import os
 import re
 from pathlib import Path
-from typing import Any, Iterable, Sequence
+from typing import Any, Callable, Iterable, Sequence
 
 from .errors import LexibenchError
 from .interfaces import MONITOR_INFO, SUBTASK_INFO
@@ -433,12 +433,17 @@ window.addEventListener("hashchange",fromHash);
 
 
 def build_report(runs: Sequence[str], output: str | os.PathLike, baseline: str | None = None,
-                 title: str | None = None) -> str:
-    """The HTML page of ``runs`` as it will be written to ``output`` (video paths are relative to it)."""
+                 title: str | None = None, warn: Callable[[str], None] | None = None) -> str:
+    """The HTML page of ``runs`` as it will be written to ``output`` (video paths are relative to it);
+    ``warn`` gets a line for each run holding records outside its plan (left out of the page)."""
     if not runs:
         raise LexibenchError("give at least one run directory")
     run_dirs = [Path(r) for r in runs]
     tables = build_tables([str(d) for d in run_dirs], baseline)
+    warnings = tables.results.warnings()
+    for line in warnings:
+        if warn is not None:
+            warn(line)
     out_dir = Path(output).resolve().parent
     run_ids = list(tables.results.manifests)
     title = title or "lexibench report: " + ", ".join(run_ids)
@@ -455,10 +460,12 @@ def build_report(runs: Sequence[str], output: str | os.PathLike, baseline: str |
             f"<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\"><title>{_e(title)}</title>"
             f"<style>{_CSS}</style></head><body>\n<h1>{_e(title)}</h1>\n"
             f"<p>{n_eps} episodes, {len(tables.results.methods)} method(s). Click a column header to sort.</p>\n"
+            + "".join(f'<p class="warning"><strong>{_e(w)}</strong></p>\n' for w in warnings) +
             f"<nav>{nav}</nav>\n" + "\n".join(sections) + f"\n<script>{_JS}</script>\n</body></html>\n")
 
 
-def write_report(runs: Sequence[str], output: str | os.PathLike, baseline: str | None = None) -> Path:
+def write_report(runs: Sequence[str], output: str | os.PathLike, baseline: str | None = None,
+                 warn: Callable[[str], None] | None = None) -> Path:
     """Build the page and write it atomically to ``output``."""
     from .report import write_output
 
@@ -467,5 +474,5 @@ def write_report(runs: Sequence[str], output: str | os.PathLike, baseline: str |
         raise LexibenchError(f"{out} is a directory; give a file name, e.g. {out / 'report.html'}")
     if not out.parent.exists():
         raise LexibenchError(f"cannot write {out}: directory {out.parent} does not exist")
-    write_output(build_report(runs, out, baseline), str(out))
+    write_output(build_report(runs, out, baseline, warn=warn), str(out))
     return out

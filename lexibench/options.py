@@ -17,9 +17,12 @@ import collections.abc
 import functools
 import importlib
 import inspect
+import math
 import types
 import typing
 from typing import Any, Callable, Mapping
+
+import click
 
 from .errors import LexibenchError
 
@@ -84,8 +87,11 @@ def check_options(kind: str, name: str, factory: Callable[..., Any], options: Ma
         if hint is p.empty and p.default is not p.empty and isinstance(p.default, (bool, int, float, str)):
             hint = type(p.default)
         if _accepts(hint, value) is False:
+            from .redact import REDACTED, is_secret_name
+
+            shown = REDACTED if is_secret_name(key) else repr(value)  # a mistyped key is still a key
             raise LexibenchError(f"{kind} {name!r}: option {key} must be {_describe(hint)}, "
-                                 f"got {type(value).__name__} {value!r}")
+                                 f"got {type(value).__name__} {shown}")
 
 
 def _accepts(hint: Any, value: Any) -> bool | None:
@@ -130,3 +136,14 @@ def _describe(hint: Any) -> str:
     if base in (dict, collections.abc.Mapping):
         return "a mapping"
     return getattr(hint, "__name__", str(hint))
+
+
+class FiniteFloatRange(click.FloatRange):
+    """A ``click.FloatRange`` for the command line's numbers that also refuses nan and
+    infinity (they compare false with every bound, so a plain range lets them through)."""
+
+    def convert(self, value, param, ctx):
+        number = super().convert(value, param, ctx)
+        if not math.isfinite(number):
+            self.fail(f"{value!r} is not a finite number.", param, ctx)
+        return number

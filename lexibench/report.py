@@ -24,7 +24,7 @@ from scipy.stats import binomtest
 
 from . import atomic
 from .errors import LexibenchError
-from .store import check_evaluation_manifest, iter_runs
+from .store import INFRASTRUCTURE_REASONS, check_evaluation_manifest, iter_runs
 
 GROUPS = ("unseen", "seen", "overall")
 GROUP_TITLES = {"unseen": "Unseen", "seen": "Seen", "overall": "Overall"}
@@ -52,11 +52,15 @@ class Results:
     manifests: dict[str, dict[str, Any]]
     #: per run id, how many records fell outside the run's plan (ignored by every statistic)
     outside_plan: dict[str, int] = field(default_factory=dict)
+    #: per run id, episodes lost to the infrastructure (``worker_crashed``): no result, left out
+    lost: dict[str, int] = field(default_factory=dict)
 
     def warnings(self) -> list[str]:
-        """One line per run that held records outside its plan."""
+        """One line per run that held records outside its plan or episodes lost to worker crashes."""
         return [f"warning: run {run} holds {n} record(s) outside its plan (arm, task, seed or episode it did "
-                f"not plan); they are left out of every table" for run, n in self.outside_plan.items() if n]
+                f"not plan); they are left out of every table" for run, n in self.outside_plan.items() if n] + [
+                f"warning: run {run} has {n} episode(s) lost to worker crashes (worker_crashed), left out of every "
+                f"table; rerun it with --resume to run them" for run, n in self.lost.items() if n]
 
     def method(self, label: str) -> Method:
         for m in self.methods:
@@ -85,6 +89,7 @@ def load_results(run_dirs: Iterable[str]) -> Results:
         for arm in check_evaluation_manifest(path, manifest)["arms"]:
             arm_counts[arm["name"]] = arm_counts.get(arm["name"], 0) + 1
     outside: dict[str, int] = {}
+    lost: dict[str, int] = {}
     for path, manifest, records in runs:
         run_id = manifest.get("run_id", path.name)
         manifests[run_id] = manifest
@@ -108,13 +113,16 @@ def load_results(run_dirs: Iterable[str]) -> Results:
                 continue
             kept.append(((arm_pos[r["arm"]], task_pos[r["task"]], seed_pos[seed], episode), r))
         for _, r in sorted(kept, key=lambda kr: kr[0]):  # plan order, whatever order episodes finished in
+            if r.get("reason") in INFRASTRUCTURE_REASONS:  # no result: not a failure of the policy
+                lost[run_id] = lost.get(run_id, 0) + 1
+                continue
             rows.append({
                 "method": labels[r["arm"]], "task": r["task"], "split": r["split"],
                 "seed": int(r["seed"]), "episode": int(r["episode"]), "env_seed": r.get("env_seed"),
                 "success": bool(r["success"]), "reason": r.get("reason"),
             })
     df = pd.DataFrame(rows, columns=_COLUMNS)
-    return Results(df, methods, manifests, outside)
+    return Results(df, methods, manifests, outside, lost)
 
 
 def seed_rates(df: pd.DataFrame) -> pd.DataFrame:

@@ -96,8 +96,13 @@ def _atomic_write_json(path: Path, data: dict[str, Any]) -> None:
     atomic.write_json(path, data, fsync=True, indent=2, sort_keys=False, default=str)
 
 
-#: Fields every episode record has (a record without them is damaged).
+#: Record reasons that are failures of the infrastructure, not outcomes of the policy: tables
+#: leave them out and ``--resume`` runs those episodes again.
+INFRASTRUCTURE_REASONS = ("worker_crashed",)
+
+#: Fields every episode record has (a record without them is damaged), and their types.
 RECORD_KEYS = ("arm", "key", "task", "seed", "episode", "success")
+_RECORD_TYPES: dict[str, type] = {"arm": str, "key": str, "task": str, "seed": int, "episode": int, "success": bool}
 
 
 def read_records(path: str | os.PathLike) -> list[dict[str, Any]]:
@@ -131,6 +136,11 @@ def read_records(path: str | os.PathLike) -> list[dict[str, Any]]:
             missing = [k for k in RECORD_KEYS if k not in rec]
             if missing:
                 raise ValueError(f"no {', '.join(missing)}")
+            bad = [k for k, types in _RECORD_TYPES.items()
+                   if not isinstance(rec[k], types) or (types is not bool and isinstance(rec[k], bool))]
+            if bad:
+                raise ValueError(", ".join(f"{k} is {type(rec[k]).__name__} {rec[k]!r}, not {_RECORD_TYPES[k].__name__}"
+                                           for k in bad))
         except ValueError as exc:
             if last:
                 break
@@ -172,6 +182,9 @@ class RunStore:
         (the same configuration's digests in earlier manifest formats).
         """
         if not self.exists():
+            if self.episodes_path.exists() and (self.episodes_path.is_dir() or self.episodes_path.stat().st_size):
+                raise RunStoreError(f"{self.path} holds {EPISODES} but no {MANIFEST}: not a lexibench run (or a "
+                                    "damaged one); use another --run-id or --out")
             return []
         old = load_manifest(self.path)
         if old.get("config_digest") not in (digest, *also):
@@ -181,6 +194,12 @@ class RunStore:
                 f"{self.path} holds a run with a different configuration (differs in: {', '.join(diff) or 'digest'}); "
                 "use another --run-id or --out"
             )
+        if old.get("config_digest") == digest and old.get("config") != json.loads(json.dumps(config, default=str)):
+            # the digest matches but the configuration beside it does not: edited or damaged
+            diff = sorted(k for k in set(config) | set(old.get("config") or {})
+                          if json.loads(json.dumps(config.get(k), default=str)) != (old.get("config") or {}).get(k))
+            raise RunStoreError(f"{self.manifest_path} is damaged: its configuration does not match its digest "
+                                f"(differs in: {', '.join(diff) or 'everything'}); use another --run-id or --out")
         return read_records(self.episodes_path)
 
     def open(self, config: dict[str, Any], digest: str, planned: int, extra: dict[str, Any],
@@ -241,8 +260,11 @@ class RunStore:
                 f.truncate(data.rfind(b"\n") + 1)
 
     def append(self, record: dict[str, Any]) -> None:
-        """Append one finished episode and flush it to the OS (survives SIGKILL)."""
-        self._file.write(json.dumps(record, separators=(",", ":"), default=str) + "\n")
+        """Append one finished episode and flush it to the OS (survives SIGKILL); known secret
+        values in it (an endpoint echoing its key into a reason) are scrubbed first."""
+        from .redact import scrub_values
+
+        self._file.write(json.dumps(scrub_values(record), separators=(",", ":"), default=str) + "\n")
         self._file.flush()
         self.manifest["completed"] += 1
 

@@ -37,6 +37,25 @@ def yaml_problem(exc: yaml.YAMLError) -> str:
     return f"{where}{problem}"
 
 
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """``yaml.SafeLoader`` that refuses a mapping with the same key twice (PyYAML keeps the
+    last one silently, so a suite with two ``name:`` lines would run under the second)."""
+
+    def construct_mapping(self, node, deep=False):
+        seen: dict[Any, Any] = {}
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            try:
+                hash(key)
+            except TypeError:
+                continue  # the base constructor reports an unhashable key
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    "while constructing a mapping", node.start_mark, f"duplicate key {key!r}", key_node.start_mark)
+            seen[key] = True
+        return super().construct_mapping(node, deep=deep)
+
+
 def read_yaml(path: str | os.PathLike, what: str = "file", error: type[LexibenchError] = LexibenchError) -> Any:
     """The parsed content of a YAML file (``.json`` files are read as JSON); None when empty."""
     p = Path(path)
@@ -47,6 +66,6 @@ def read_yaml(path: str | os.PathLike, what: str = "file", error: type[Lexibench
         except json.JSONDecodeError as exc:
             raise error(f"{p}: invalid JSON in the {what}: line {exc.lineno}, column {exc.colno}: {exc.msg}") from None
     try:
-        return yaml.safe_load(text)
+        return yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 (a SafeLoader subclass)
     except yaml.YAMLError as exc:
         raise error(f"{p}: invalid YAML in the {what}: {yaml_problem(exc)}") from None

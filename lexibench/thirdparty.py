@@ -72,6 +72,16 @@ def _to_terminal(handler: logging.Handler) -> bool:
             and getattr(handler, "stream", None) in (sys.stderr, sys.stdout, sys.__stderr__, sys.__stdout__))
 
 
+class _OwnHandler(logging.StreamHandler):
+    """Warnings of lexibench's own loggers (``lexibench.*``, ``lexibench_plugins.*``) on stderr."""
+
+    def __init__(self) -> None:
+        super().__init__(sys.stderr)
+        self.setLevel(logging.WARNING)
+        self.setFormatter(logging.Formatter("warning: %(message)s"))
+        self.addFilter(lambda r: r.name.startswith("lexibench"))
+
+
 def capture(path: str | os.PathLike | None = None) -> logging.Handler | None:
     """Route third-party logging and warnings to ``path`` (default: ``$LEXIBENCH_THIRD_PARTY_LOG``;
     None when neither is set). Returns the handler for :func:`release`; calling it again
@@ -85,8 +95,11 @@ def capture(path: str | os.PathLike | None = None) -> logging.Handler | None:
         handler = _AppendHandler(path)
         handler.addFilter(lambda r: not r.name.startswith("lexibench"))
         root.addHandler(handler)
-    for h in [h for h in root.handlers if _to_terminal(h)]:
+    for h in [h for h in root.handlers if _to_terminal(h) and not isinstance(h, _OwnHandler)]:
         root.removeHandler(h)
+    if not any(isinstance(h, _OwnHandler) for h in root.handlers):
+        # lexibench's own loggers (the core's and its plugins') keep a way to the terminal
+        root.addHandler(_OwnHandler())
     for name, lg in list(logging.root.manager.loggerDict.items()):
         if isinstance(lg, logging.Logger) and not name.startswith("lexibench"):
             for h in [h for h in lg.handlers if _to_terminal(h)]:

@@ -106,6 +106,8 @@ def zoo_root() -> Path:
     """``$LEXIBENCH_ZOO`` or ``<checkout>/zoo``."""
     env = os.environ.get("LEXIBENCH_ZOO")
     if env:
+        if Path(env).exists() and not Path(env).is_dir():
+            raise LexibenchError(f"LEXIBENCH_ZOO={env} is not a directory")
         return Path(env)
     from .paths import checkout_root
 
@@ -165,6 +167,31 @@ def entries(root: Path | None = None) -> list[dict[str, Any]]:
     if not root.is_dir():
         return []
     return [load_card(d) for d in sorted(root.iterdir()) if (d / CARD).is_file()]
+
+
+#: File endings of pickles (which can run code when loaded): never part of an entry.
+PICKLE_SUFFIXES = (".pt", ".pth", ".bin", ".pkl", ".pickle", ".ckpt")
+
+
+def check_weights(entry: Path) -> int:
+    """Every weights file of ``entry`` is safetensors with a readable header, and none is a
+    pickle; returns how many files were checked (a bad one raises one line)."""
+    from safetensors import safe_open
+
+    n = 0
+    for f in sorted(entry.rglob("*")):
+        if f.suffix in PICKLE_SUFFIXES:
+            raise LexibenchError(f"zoo entry {entry.name}: {f.relative_to(entry)} is a pickle; entries hold "
+                                 "safetensors weights only")
+        if f.suffix == ".safetensors":
+            try:
+                with safe_open(str(f), framework="numpy") as st:
+                    list(st.keys())
+            except Exception as exc:  # noqa: BLE001 - any unreadable header is a damaged entry
+                raise LexibenchError(f"zoo entry {entry.name}: {f.relative_to(entry)} is not a readable "
+                                     f"safetensors file ({type(exc).__name__})") from None
+            n += 1
+    return n
 
 
 def measured_score(card: Mapping[str, Any]) -> float:

@@ -127,6 +127,14 @@ def _damaged(tmp: Path, how: str) -> Path:
         episodes.mkdir()
     elif how == "episodes_not_utf8":
         episodes.write_bytes(b"\xff\xfe\xfa garbage\n" + episodes.read_bytes())
+    elif how == "success_str":
+        lines = episodes.read_text().splitlines()
+        lines[0] = lines[0].replace('"success":true', '"success":"yes"').replace('"success":false', '"success":"no"')
+        episodes.write_text("\n".join(lines) + "\n")
+    elif how == "config_edited":  # the configuration changed under an unchanged digest
+        data = json.loads(manifest.read_text())
+        data["config"]["episodes"] = 1
+        manifest.write_text(json.dumps(data))
     return run
 
 
@@ -190,8 +198,19 @@ SETUPS = {
     **{f"damaged_{h}": (lambda h: lambda t: {"run": _damaged(t, h)})(h) for h in (
         "no_manifest", "truncated_manifest", "manifest_not_object", "manifest_no_arms", "manifest_dir",
         "garbage_lines", "record_not_object", "record_missing_keys", "duplicate_record", "episodes_dir",
-        "episodes_not_utf8")},
+        "episodes_not_utf8", "success_str", "config_edited")},
+    "dup_key_suite": lambda t: {"f": _file(t, "dupkey.yaml", "name: s\nname: t\nsimulator: testdouble\nseeds: [0]\n"
+                                                          "episodes: 1\ntasks: [{name: reach, sim_task: Reach-v0, "
+                                                          "split: seen, instruction: reach}]\n")},
+    "foreign_dir": lambda t: {"d": _foreign(t)},
 }
+
+
+def _foreign(tmp: Path) -> Path:
+    d = tmp / "notarun"
+    d.mkdir()
+    (d / "episodes.jsonl").write_text('{"mine": 1}\n')
+    return d
 
 
 def _mkdir(p: Path) -> Path:
@@ -238,6 +257,20 @@ CASES = [
     ("run_timeout_word", None, [*RUN, "--episode-timeout", "soon"]),
     ("run_record_video_negative", None, [*RUN, "--record-video", "-1"]),
     ("run_profile_unknown", None, [*RUN, "--profile", "huge"]),
+    ("run_timeout_nan", None, [*RUN, "--episode-timeout", "nan"]),
+    ("run_ray_cpus_inf", None, [*RUN, "--ray-num-cpus", "inf"]),
+    ("run_tasks_twice", None, [*RUN, "--tasks", "reach,reach"]),
+    ("run_run_id_newline", None, [*RUN, "--run-id", "a\nb"]),
+    ("run_out_empty", None, [*RUN, "--out", ""]),
+    ("run_out_name_too_long", None, [*RUN, "--out", "{tmp}/" + "x" * 300]),
+    ("run_into_foreign_dir", "foreign_dir", [*RUN, "--out", "{d}"]),
+    ("run_resume_config_edited", "damaged_config_edited", [*RUN, "--out", "{run}", "--resume", "--quiet"]),
+    ("validate_duplicate_key", "dup_key_suite", ["validate", "{f}"]),
+    ("table_record_success_str", "damaged_success_str", ["table", "{run}"]),
+    ("table_reference_unknown", "run", ["table", "{run}", "--reference", "nosuch"]),
+    ("probe_tasks_empty", None, ["probe", "--backbone", "oracle", "--suite", "tiny", "--tasks", ","]),
+    ("train_codebook_lr_negative", None, ["train", "codebook", "--synthetic", "--steps", "2", "--set", "lr=-1",
+                                          "--out", "{tmp}/cb", "--quiet"]),
     ("run_missing_suite", None, ["run", *OK]),
     ("run_option_without_value", None, [*RUN, "--seeds"]),
     # -- run: plugin names and their options
@@ -495,6 +528,14 @@ EXPECT = {
     "zoo_validate_bad_yaml_card": "invalid YAML in the zoo card: line 3",
     "train_codebook_config_not_utf8": "cannot read the config file: not UTF-8 text",
     "dataset_segment_eval_overrides_not_utf8": "cannot read the override file: not UTF-8 text",
+    "run_timeout_nan": "is not a finite number",
+    "run_tasks_twice": "named twice",
+    "run_into_foreign_dir": "not a lexibench run",
+    "run_resume_config_edited": "does not match its digest",
+    "validate_duplicate_key": "duplicate key 'name'",
+    "table_record_success_str": "success is str 'yes', not bool",
+    "table_reference_unknown": "unknown reference 'nosuch'",
+    "train_codebook_lr_negative": "lr must be > 0",
 }
 
 

@@ -32,6 +32,29 @@ def test_redact_is_deep_and_leaves_the_rest():
     assert value["planner_options"]["api_key"] == PLANTED  # a copy
 
 
+def test_secret_values_and_url_credentials_are_scrubbed(monkeypatch):
+    from lexibench import redact as mod
+
+    monkeypatch.setattr(mod, "_SECRETS", set())
+    monkeypatch.setattr(mod, "_ENV_SECRETS", None)
+    monkeypatch.setenv("LEXIBENCH_LLM_API_KEY", "sk-ENV-77777")
+    mod.remember_secrets([{"planner_options": {"api_key": PLANTED, "base_url": "http://h"}}])
+    text = f"echo {PLANTED} and sk-ENV-77777 via http://user:sk-URL-4444@127.0.0.1:8765/v1"
+    out = mod.scrub(text)
+    assert PLANTED not in out and "sk-ENV-77777" not in out and "sk-URL-4444" not in out
+    assert out == "echo *** and *** via http://***@127.0.0.1:8765/v1"
+    record = {"key": "pick_cube/0/1", "steps": [{"info": {"reason": text}}]}
+    assert mod.scrub_values(record)["key"] == "pick_cube/0/1"  # an episode key is not a credential
+    assert redact({"base_url": "https://u:p4ssw0rd@x/v1"}) == {"base_url": "https://***@x/v1"}
+
+
+def test_a_mistyped_secret_is_not_printed(td_env, tmp_path):
+    write_suite(tmp_path / "suites", episodes=1, seeds=(0,))
+    r = lexibench("run", "--suite", "tiny", "--backbone", "oracle", "--backbone-option", "api_key=31415926535",
+                  "--out", str(tmp_path / "run"), env=td_env)
+    assert r.returncode == 2 and "31415926535" not in r.stderr and "api_key must be" in r.stderr
+
+
 def test_a_planted_key_reaches_no_file_of_a_run_or_its_report(td_env, tmp_path):
     write_suite(tmp_path / "suites", episodes=1, seeds=(0,))
     out = tmp_path / "run"

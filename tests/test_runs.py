@@ -99,6 +99,12 @@ def test_a_crashed_worker_loses_only_its_episode(td_env, tmp_path):
     fields = set(next(x for x in recs if x["reason"] != "worker_crashed"))
     assert all(x["attempts"] == 3 and fields <= set(x) for x in crashed), (fields, crashed[0])
     assert all(x["instruction"] and isinstance(x["variation"], int) for x in crashed)
+    # the run says so even with --quiet, and no table counts them as failures of the policy
+    assert f"{len(crashed)} episode(s) lost to worker crashes" in r.stderr and "--resume" in r.stderr
+    from lexibench.report import load_results
+
+    results = load_results([str(out)])
+    assert len(results.records) == 24 - len(crashed) and "lost to worker crashes" in results.warnings()[0]
     # --resume runs the crashed episodes again: the table equals an undisturbed run's
     env = {**td_env, "TESTDOUBLE_NO_CRASH": "1"}
     r = lexibench("run", "--suite", "tiny", "--backbone", "oracle", "--backbone-option", "crash_every=5",
@@ -126,6 +132,22 @@ def test_a_transient_worker_crash_is_retried_and_costs_nothing(td_env, tmp_path)
     assert r.returncode == 0, r.stderr
     recs = _records(out)
     assert any(markers.iterdir())  # workers did die
+    assert len(recs) == 24 and not [x for x in recs if x["reason"] == "worker_crashed"]
+
+
+def test_a_replacement_worker_killed_while_starting_is_replaced_again(td_env, tmp_path):
+    """Each crash also kills the worker that replaces it while it builds: the run still completes."""
+    write_suite(tmp_path / "suites")
+    markers, die = tmp_path / "markers", tmp_path / "die"
+    markers.mkdir()
+    die.mkdir()
+    out = tmp_path / "run"
+    r = lexibench("run", "--suite", "tiny", "--backbone", "oracle", "--backbone-option", "crash_every=5",
+                  "--backbone-option", f"crash_once_dir={markers}", "--workers", "2", "--out", str(out), "--quiet",
+                  env={**td_env, "TESTDOUBLE_DIE_DIR": str(die)})
+    assert r.returncode == 0, r.stderr
+    assert any(p.name.startswith("died-") for p in die.iterdir())  # a replacement did die starting
+    recs = _records(out)
     assert len(recs) == 24 and not [x for x in recs if x["reason"] == "worker_crashed"]
 
 
@@ -362,3 +384,28 @@ def test_a_run_begun_when_arms_carried_a_lexicon_flag_resumes(td_env, tmp_path):
     back = json.loads((old / "manifest.json").read_text())
     assert back["status"] == "complete" and back["completed"] == len(lines) and back["config_digest"] == legacy
     assert len(_records(old)) == len(lines)
+
+
+def test_third_party_lines_go_to_the_log_and_lexibench_warnings_to_the_terminal(tmp_path, capsys):
+    """capture() takes the dependencies' log lines off the terminal but keeps lexibench's own
+    (its plugins' included) on it."""
+    import logging
+
+    from lexibench import thirdparty
+
+    root = logging.getLogger()
+    saved = list(root.handlers)
+    log = tmp_path / "third_party.log"
+    handler = thirdparty.capture(log)
+    try:
+        logging.getLogger("toppra.algorithm").warning("A numerical error occurs")
+        logging.getLogger("lexibench_plugins.planners.openai_planner").warning("PLAN failed: endpoint down")
+    finally:
+        thirdparty.release(handler)
+        for h in list(root.handlers):
+            if h not in saved:
+                root.removeHandler(h)
+    err = capsys.readouterr().err
+    assert "PLAN failed" in err and "numerical error" not in err
+    text = log.read_text()
+    assert "numerical error" in text and "PLAN failed" not in text

@@ -10,6 +10,8 @@ from pathlib import Path
 
 import click
 
+from lexibench.options import FiniteFloatRange
+
 
 def _default_demos(suite_name: str) -> str:
     """``$LEXIBENCH_DEMOS``, else where ``lexibench demos collect --suite SUITE`` writes by
@@ -40,7 +42,7 @@ def training_tasks(suite) -> list[str]:
                    "`demos collect --suite SUITE` writes].")
 @click.option("--per-task", type=click.IntRange(min=1), default=None, help="Demos per task (default: all).")
 @click.option("--steps", type=click.IntRange(min=1), default=None, help="Optimizer steps (cosine learning-rate decay).")
-@click.option("--minutes", type=click.FloatRange(min=0.01), default=None, help="Training time budget (LR decays by elapsed time; use --steps to compare arms).")
+@click.option("--minutes", type=FiniteFloatRange(min=0.01), default=None, help="Training time budget (LR decays by elapsed time; use --steps to compare arms).")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), default=None,
               help="Checkpoint directory [default: <artifacts>/policies/<backbone>/<suite>-<hash>; the artifacts "
                    "root: $LEXIBENCH_ARTIFACTS, else the checkout's artifacts/].")
@@ -68,14 +70,14 @@ def training_tasks(suite) -> list[str]:
               help="With --segments scheduled: a scheduler setting of the evaluation arm to replay "
                    "(e.g. heartbeat_keyframes=1; repeatable).")
 @click.option("--batch-size", type=click.IntRange(min=1), default=16, show_default=True)
-@click.option("--lr", type=click.FloatRange(min=0, min_open=True), default=5e-4, show_default=True)
+@click.option("--lr", type=FiniteFloatRange(min=0, min_open=True), default=5e-4, show_default=True)
 @click.option("--seed", type=int, default=0, show_default=True, help="Sample order, augmentation and init seed.")
 @click.option("--no-augment", is_flag=True, help="Disable SE(3) augmentation.")
 @click.option("--option", "options", multiple=True, metavar="KEY=VALUE", help="Backbone config override (repeatable).")
 @click.option("--threads", type=click.IntRange(min=1), default=1, show_default=True, help="torch threads.")
 @click.option("--device", type=click.Choice(["auto", "cpu", "cuda"]), default="cpu", show_default=True,
               help="Where the training loop runs (cuda: bf16 autocast; auto: cuda when torch sees one).")
-@click.option("--stop-after", "stop_after", type=click.FloatRange(min=0.01), default=None, metavar="MIN",
+@click.option("--stop-after", "stop_after", type=FiniteFloatRange(min=0.01), default=None, metavar="MIN",
               help="Save and exit cleanly after MIN minutes of this stint (the schedule follows the step: "
                    "--resume continues it exactly).")
 @click.option("--zoo", "zoo_entry", default=None, metavar="NAME",

@@ -76,7 +76,7 @@ def _dataset(dataset_dir: str | None, synthetic: bool, n: int, image_size: int, 
 @click.option("--out", type=click.Path(file_okay=False), help="Checkpoint directory (default: ARTIFACTS/vqaa/VARIANT under the artifacts root, "
                    "$LEXIBENCH_ARTIFACTS or the checkout's artifacts/).")
 @click.option("--steps", type=click.IntRange(min=1), help="Total training steps (overrides the config).")
-@click.option("--resume", is_flag=True, help="Continue the checkpoint in --out.")
+@click.option("--resume", is_flag=True, help="Continue the checkpoint in --out (trains from step 0 when --out holds none).")
 @click.option("--quiet", is_flag=True, help="No progress display.")
 @_threads_option
 def train_codebook_cmd(dataset_dir, synthetic, synthetic_segments, config_file, variant, overrides, out, steps,

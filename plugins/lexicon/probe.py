@@ -448,6 +448,8 @@ def probe_cmd(backbone, backbone_options, lexicon, planner, wrapper, suite_name,
         raise LexibenchError("--planner is only used with --lexicon")
     arm = arm_from_cli(backbone, lexicon, planner, wrapper, parse_options(backbone_options))
     tasks = tuple(t.strip() for t in task_names.split(",") if t.strip())
+    if not tasks:
+        raise LexibenchError(f"--tasks {task_names!r} names no task")
     config = ProbeConfig(suite=suite_name, tasks=tasks, demos=n_demos, atom_budget=atom_budget, arm=arm.to_dict(),
                          simulator_options=parse_options(sim_options), full_task=not no_full_task)
     run_dir = Path(out) if out else results_root() / f"probe-{backbone}{'-lexicon' if lexicon else ''}"

@@ -759,6 +759,12 @@ def collect_cmd(suite_name: str, per_task: int, workers: int, out_dir: str | Non
     unknown = sorted(set(tasks) - {t.name for t in suite.tasks})
     if unknown:
         raise input_error(f"suite {suite.name!r} has no task {', '.join(unknown)}")
+    try:  # the simulator's options are checked before anything is written
+        from lexibench.plugins import get_registry
+
+        get_registry().build("simulator", suite.simulator, **{**suite.simulator_options, **overrides}).close()
+    except LexibenchError as exc:
+        raise input_error(exc) from None
     from concurrent.futures.process import BrokenProcessPool
 
     try:
@@ -854,8 +860,21 @@ def measure_cmd(seeds: int, tasks: tuple[str, ...], json_path: str | None, log_p
     """Measure each task's scripted-expert success over a number of env seeds."""
     from .tasks import TASKS, load_all
 
+    from lexibench.cli import input_error
+
     load_all()
+    unknown = [n for n in tasks if n not in TASKS]
+    if unknown:
+        raise input_error(f"unknown task(s) {', '.join(unknown)}: --task takes library task ids "
+                          "(e.g. PickCube-v1; `lexibench suites show atomaction` lists them)")
     names = list(tasks) or sorted(n for n, t in TASKS.items() if t.unavailable is None and t.expert is not None)
+    for path in (json_path, log_path):  # an unwritable output fails now, not after the measurement
+        if path:
+            try:
+                with open(path, "a"):
+                    pass
+            except OSError as exc:
+                raise input_error(f"cannot write {path}: {exc.strerror or exc}") from None
 
     def progress(task: str, index: int, success: bool) -> None:
         if log_path:

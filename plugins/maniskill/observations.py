@@ -60,7 +60,44 @@ def validate_camera_names(cameras: Iterable[str]) -> tuple[str, ...]:
         raise ValueError(f"unknown camera(s) {unknown}; choose from {list(CAMERA_NAMES)}")
     if len(set(names)) != len(names):
         raise ValueError(f"duplicate camera names in {list(names)}")
+    if not names:
+        raise ValueError(f"cameras is empty; give at least one of {list(CAMERA_NAMES)}")
     return names
+
+
+def validate_camera_poses(camera_poses: Any, cameras: Sequence[str]) -> dict[str, dict[str, Any]]:
+    """``camera_poses`` checked: a mapping from a camera of ``cameras`` to ``eye`` / ``target``
+    (3 numbers, metres; not for the wrist camera) and ``fov`` (radians in (0, pi)); else ValueError."""
+    import math
+
+    if camera_poses is None:
+        return {}
+    if not isinstance(camera_poses, Mapping):
+        raise ValueError(f"camera_poses must map a camera name to its pose, not {camera_poses!r}")
+    out: dict[str, dict[str, Any]] = {}
+    for name, view in camera_poses.items():
+        if name not in cameras:
+            raise ValueError(f"camera_poses names {name!r}, which is not one of the cameras {list(cameras)}")
+        if not isinstance(view, Mapping):
+            raise ValueError(f"camera_poses[{name}] must be a mapping of eye, target, fov, not {view!r}")
+        allowed = ("fov",) if name == "wrist" else ("eye", "target", "fov")
+        unknown = sorted(set(view) - set(allowed))
+        if unknown:
+            raise ValueError(f"camera_poses[{name}] has unknown key(s) {unknown} (allowed: {list(allowed)})")
+        for key in ("eye", "target"):
+            if key in view:
+                v = view[key]
+                if not (isinstance(v, (list, tuple)) and len(v) == 3 and all(
+                        isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in v)):
+                    raise ValueError(f"camera_poses[{name}].{key} must be 3 numbers (metres), not {v!r}")
+        if "fov" in view:
+            f = view["fov"]
+            if isinstance(f, bool) or not isinstance(f, (int, float)) or not 0.0 < f < math.pi:
+                raise ValueError(f"camera_poses[{name}].fov must be radians in (0, pi), not {f!r}")
+        if "eye" in view and "target" in view and list(view["eye"]) == list(view["target"]):
+            raise ValueError(f"camera_poses[{name}]: eye and target are the same point")
+        out[name] = dict(view)
+    return out
 
 
 def camera_configs(env: Any, cameras: Sequence[str], image_size: int | Sequence[int],

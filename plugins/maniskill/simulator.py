@@ -17,8 +17,9 @@ import numpy as np
 from lexibench.errors import LexibenchError
 from lexibench.interfaces import ExecutionStatus, KeyframeAction, Observation, Simulator, StepResult, TaskSpec
 
+from .execution import GRIPPER_STEPS
 from .env_trajectory import BUILD_KWARGS
-from .observations import DEFAULT_WORKSPACE_BOUNDS, as_numpy, validate_camera_names
+from .observations import DEFAULT_WORKSPACE_BOUNDS, as_numpy, validate_camera_names, validate_camera_poses
 
 # Never let ManiSkill prompt for (or start) an asset download inside a worker.
 os.environ.setdefault("MS_SKIP_ASSET_DOWNLOAD_PROMPT", "1")
@@ -125,6 +126,9 @@ class ManiSkillSimulator(Simulator):
         self.sim_backend_option = sim_backend
         self.num_envs = _resolve_num_envs(sim_backend, num_envs)
         self.max_steps_per_keyframe = _positive_int("max_steps_per_keyframe", max_steps_per_keyframe)
+        if self.max_steps_per_keyframe <= GRIPPER_STEPS:  # the motion needs a step beside the gripper's
+            raise LexibenchError(f"maniskill simulator: max_steps_per_keyframe must be at least {GRIPPER_STEPS + 1} "
+                                 f"(the gripper alone takes {GRIPPER_STEPS}), not {max_steps_per_keyframe!r}")
         bounds = np.asarray(workspace_bounds, dtype=np.float32)
         if bounds.shape != (2, 3) or np.any(bounds[0] >= bounds[1]):
             raise LexibenchError("maniskill simulator: workspace_bounds must be [[xmin, ymin, zmin], [xmax, ymax, zmax]]")
@@ -134,7 +138,10 @@ class ManiSkillSimulator(Simulator):
         if self.record_env_trajectory and self.num_envs > 1:
             raise LexibenchError("maniskill simulator: record_env_trajectory records one env; use num_envs=1")
         self.compute_point_cloud = bool(point_cloud)
-        self.camera_poses = {k: dict(v) for k, v in (camera_poses or {}).items()}
+        try:
+            self.camera_poses = validate_camera_poses(camera_poses, self.cameras)
+        except ValueError as exc:
+            raise LexibenchError(f"maniskill simulator: {exc}") from None
         try:
             self.rrt_planning_time = float(rrt_planning_time)
         except (TypeError, ValueError):

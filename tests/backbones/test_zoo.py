@@ -151,22 +151,30 @@ def test_zoo_record_writes_the_measured_evaluation(td_env, tmp_path):
     runs = []
     for name, tasks in (("a", "reach"), ("b", "grasp")):  # e.g. a seen and an unseen run of one arm
         out = tmp_path / name
-        r = lexibench("run", "--suite", "tiny", "--backbone", "oracle", "--tasks", tasks, "--out", str(out),
-                      "--quiet", env=td_env)
+        r = lexibench("run", "--suite", "tiny", "--backbone", "oracle", "--backbone-option",
+                      "checkpoint=zoo:oracle-seen", "--tasks", tasks, "--out", str(out), "--quiet", env=td_env)
         assert r.returncode == 0, r.stderr
         runs.append(str(out))
+    _stint("oracle-seen", "oracle", end=100)
     _stint(end=100)
-    r = lexibench("zoo", "record", "bridgevla-seen", *runs, "--note", "first", env=td_env)
+    wrong = lexibench("zoo", "record", "bridgevla-seen", *runs, env=td_env)  # runs of another entry
+    assert wrong.returncode == 2 and "evaluated backbone 'oracle'" in wrong.stderr
+    r = lexibench("zoo", "record", "oracle-seen", *runs, "--note", "first", env=td_env)
     assert r.returncode == 0, r.stderr
-    card = zoo.load_card("bridgevla-seen")
+    card = zoo.load_card("oracle-seen")
     ev = card["evaluation"]
     assert ev["step"] == 100 and ev["plan"] == {"suite": "tiny", "seeds": [0, 1], "episodes": 2, "tasks": 2}
     assert set(ev["groups"]) == {"seen", "unseen", "overall"} and set(ev["tasks"]) == {"reach", "grasp"}
     assert ev["command"].startswith("lexibench run --suite tiny --backbone oracle")
     assert card["history"][-1]["note"] == "first" and "seen" in card["history"][-1]["evaluation"]
+    own = tmp_path / "own"  # a run that named no checkpoint loaded one of its own, not the entry
+    assert lexibench("run", "--suite", "tiny", "--backbone", "oracle", "--tasks", "reach", "--out", str(own),
+                     "--quiet", env=td_env).returncode == 0
+    r = lexibench("zoo", "record", "oracle-seen", str(own), env=td_env)
+    assert r.returncode == 2 and "did not evaluate entry 'oracle-seen'" in r.stderr
     incomplete = tmp_path / "c"
     (incomplete).mkdir()
-    r = lexibench("zoo", "record", "bridgevla-seen", str(incomplete), env=td_env)
+    r = lexibench("zoo", "record", "oracle-seen", str(incomplete), env=td_env)
     assert r.returncode == 2 and r.stderr.count("\n") == 1
 
 
@@ -234,3 +242,16 @@ def test_a_final_entry_is_not_trained_further():
     assert zoo.load_card("bridgevla-seen")["status"] == "final"
     code, text = invoke(["train", "policy", "--backbone", "bridgevla", "--zoo", "bridgevla-seen", "--steps", "2000"])
     assert code == 2 and "zoo/bridgevla-seen is final" in text and text.count("\n") == 1, text
+
+
+def test_zoo_validate_checks_the_weights_too():
+    _stint("rvt-seen", "rvt", end=1)
+    entry = zoo.entry_dir("rvt-seen")
+    assert zoo.check_weights(entry) == 0
+    (entry / "model.safetensors").write_bytes(b"\x80\x04not safetensors")
+    with pytest.raises(LexibenchError, match="not a readable safetensors file"):
+        zoo.check_weights(entry)
+    (entry / "model.safetensors").unlink()
+    (entry / "optimizer.pt").write_bytes(b"\x80\x04.")
+    r = _cli("zoo", "validate")
+    assert r.returncode == 2 and "is a pickle" in r.stderr and r.stderr.count("\n") == 1

@@ -96,9 +96,12 @@ class FrozenImageEncoder(nn.Module):
             raise LexibenchError(f"bridgevla: image encoder path {path!r} is not a directory")
         try:
             from transformers import AutoModel
-            model = AutoModel.from_pretrained(path, local_files_only=True)
+            # safetensors only: a pickled pytorch_model.bin is never opened
+            model = AutoModel.from_pretrained(path, local_files_only=True, use_safetensors=True)
         except Exception as exc:  # noqa: BLE001 - any load failure is a bad path for the user
-            raise LexibenchError(f"bridgevla: cannot load a transformers model from {path!r}: {exc}") from None
+            first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+            raise LexibenchError(f"bridgevla: cannot load a transformers model (safetensors weights) from "
+                                 f"{path!r}: {first}") from None
         tower = getattr(model, "vision_tower", None) or getattr(model, "vision_model", None) or model
         self.hf = tower
         cfg = getattr(tower, "config", None)

@@ -25,6 +25,8 @@ from pathlib import Path
 from typing import Any, Callable, Sequence
 
 import click
+
+from lexibench.options import FiniteFloatRange
 import numpy as np
 
 from lexibench.errors import LexibenchError
@@ -181,7 +183,7 @@ def pretrain(model: Any, data: dict[str, Any], steps: int, batch_size: int = 16,
 @click.option("--per-task", type=click.IntRange(min=1), default=None)
 @click.option("--steps", type=click.IntRange(min=1), required=True)
 @click.option("--batch-size", type=click.IntRange(min=1), default=16, show_default=True)
-@click.option("--lr", type=click.FloatRange(min=0, min_open=True), default=5e-4, show_default=True)
+@click.option("--lr", type=FiniteFloatRange(min=0, min_open=True), default=5e-4, show_default=True)
 @click.option("--seed", type=int, default=0, show_default=True)
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), required=True)
 @click.option("--option", "options", multiple=True, metavar="KEY=VALUE", help="Backbone config override.")

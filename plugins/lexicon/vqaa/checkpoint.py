@@ -110,8 +110,12 @@ def load_training_state(path: str | Path) -> dict[str, Any]:
     f = checkpoint_dir(path) / OPTIM
     if not f.exists():
         raise LexibenchError(f"cannot resume from {f.parent}: {OPTIM} is missing")
+    import warnings
+
     try:  # weights_only: tensors, numbers, strings and containers; a pickled object never runs
-        return torch.load(f, map_location="cpu", weights_only=True)
+        with warnings.catch_warnings():  # torch warns about a raw pickle before refusing it: one line is ours
+            warnings.simplefilter("ignore")
+            return torch.load(f, map_location="cpu", weights_only=True)
     except Exception as exc:  # pickle/zip errors of a truncated file, or a forbidden global
         raise LexibenchError(f"cannot resume from {f.parent}: {OPTIM} is corrupt or holds more than tensors "
                              f"({type(exc).__name__})") from None

@@ -110,6 +110,7 @@ class VQAAConfig:
     variant: str = "default"
 
     def __post_init__(self) -> None:
+        self._check_types_and_ranges()
         if not (self.use_global_codebook or self.use_detail_codebook):
             raise LexibenchError("VQAA needs at least one codebook (global or detail)")
         if self.visual_backbone not in ("efficientnet-lite0", "dinov2"):
@@ -127,6 +128,40 @@ class VQAAConfig:
             raise LexibenchError(f"settle_passes must be a whole number >= 0, not {self.settle_passes!r}")
         if self.visual_dim % self.num_heads:
             raise LexibenchError("visual_dim must be divisible by num_heads")
+
+    #: Fields that may be 0 (the rest of the int fields must be >= 1); float fields that may be 0.
+    _MAY_BE_ZERO_INT = ("warmup_steps", "seed", "log_every", "save_every", "settle_passes", "lora_blocks_from",
+                        "replace_every")
+    _MAY_BE_ZERO_FLOAT = ("weight_decay", "dropout", "lora_dropout", "replace_threshold", "replace_noise",
+                          "lambda_rot", "lambda_grip", "lambda_sep", "lambda_ag", "lambda_future",
+                          "future_ramp_fraction", "replace_stop_fraction", "freeze_codes_fraction",
+                          "freeze_visual_fraction", "grad_clip", "nsvq_eps")
+
+    def _check_types_and_ranges(self) -> None:
+        """Each field of the type its default has; counts >= 1 (or >= 0 where 0 means off),
+        rates and sizes positive, weights non-negative, every number finite."""
+        import math
+
+        specific = ("replace_stop_fraction", "freeze_codes_fraction", "freeze_visual_fraction", "settle_passes")
+        for f in dataclasses.fields(self):
+            if f.name in specific:  # checked in __post_init__ with their own words
+                continue
+            value, default = getattr(self, f.name), f.default
+            if isinstance(default, bool):
+                if not isinstance(value, bool):
+                    raise LexibenchError(f"VQAA config: {f.name} must be true or false, not {value!r}")
+            elif isinstance(default, int):
+                if isinstance(value, bool) or not isinstance(value, int):
+                    raise LexibenchError(f"VQAA config: {f.name} must be a whole number, not {value!r}")
+                low = 0 if f.name in self._MAY_BE_ZERO_INT else 1
+                if value < low:
+                    raise LexibenchError(f"VQAA config: {f.name} must be >= {low}, not {value}")
+            elif isinstance(default, float):
+                if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                    raise LexibenchError(f"VQAA config: {f.name} must be a finite number, not {value!r}")
+                if value < 0 or (value == 0 and f.name not in self._MAY_BE_ZERO_FLOAT):
+                    raise LexibenchError(f"VQAA config: {f.name} must be "
+                                         f"{'>= 0' if f.name in self._MAY_BE_ZERO_FLOAT else '> 0'}, not {value}")
 
     # ------------------------------------------------------------------ (de)serialization
     def to_dict(self) -> dict[str, Any]:

@@ -130,9 +130,11 @@ class Dinov2Encoder(VisualEncoder):
 
         if cfg.dinov2_path:
             try:
-                model = Dinov2Model.from_pretrained(cfg.dinov2_path, local_files_only=True)
-            except (OSError, ValueError) as exc:
-                raise LexibenchError(f"cannot load DINOv2 weights from {cfg.dinov2_path}: {exc}") from None
+                # safetensors only: a pickled pytorch_model.bin is never opened
+                model = Dinov2Model.from_pretrained(cfg.dinov2_path, local_files_only=True, use_safetensors=True)
+            except Exception as exc:  # noqa: BLE001 - any load failure is a bad path for the user
+                first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+                raise LexibenchError(f"cannot load DINOv2 weights (safetensors) from {cfg.dinov2_path}: {first}") from None
         elif cfg.dinov2_config:
             model = Dinov2Model(Dinov2Config(**cfg.dinov2_config))
         else:
