@@ -304,6 +304,9 @@ def _execute(suite_name, seeds, episodes, task_names, workers, executor_kind, ad
         if summary.completed:
             click.echo(render_text(build_tables([str(run_dir)])))
         click.echo(f"run directory: {run_dir} ({summary.completed}/{summary.planned} episodes, {summary.status})")
+    if summary.worker_crashes and not summary.crashed:
+        click.echo(f"{summary.worker_crashes} worker process(es) died under an episode; each such episode ran again "
+                   "on a fresh worker (manifest: worker_crashes)", err=True)
     if summary.crashed:  # even with --quiet: these episodes have no result yet
         click.echo(f"{summary.crashed} episode(s) lost to worker crashes after retries (recorded as worker_crashed, "
                    "left out of the tables); rerun the command with --resume to run them again", err=True)

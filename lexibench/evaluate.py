@@ -119,6 +119,7 @@ class RunSummary:
     status: str
     third_party_lines: int = 0  # lines in the run's third-party log (thirdparty.LOG_NAME)
     crashed: int = 0  # episodes recorded as lost to a worker crash (``--resume`` runs them again)
+    worker_crashes: int = 0  # worker processes that died under an episode (their episodes ran again)
 
 
 def plugin_provenance(registry: Registry) -> list[dict[str, Any]]:
@@ -199,8 +200,11 @@ def _evaluate(config, store, plan, planned, items, executor, run_dir, show_progr
                         on_record(record)
             status = "complete" if store.manifest["completed"] >= planned else "incomplete"
         finally:
+            deaths = sum(getattr(executor, "crashes", {}).values())  # workers lost under an episode
+            if deaths:
+                store.manifest["worker_crashes"] = store.manifest.get("worker_crashes", 0) + deaths
             lines = thirdparty.count_lines(log_path)
             if lines:
                 store.manifest["third_party_log"] = {"file": thirdparty.LOG_NAME, "lines": lines}
             store.close(status)
-    return RunSummary(run_dir, planned, store.manifest["completed"], ran, status, lines - before, crashed)
+    return RunSummary(run_dir, planned, store.manifest["completed"], ran, status, lines - before, crashed, deaths)

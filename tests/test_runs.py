@@ -133,6 +133,10 @@ def test_a_transient_worker_crash_is_retried_and_costs_nothing(td_env, tmp_path)
     recs = _records(out)
     assert any(markers.iterdir())  # workers did die
     assert len(recs) == 24 and not [x for x in recs if x["reason"] == "worker_crashed"]
+    # and the run says so: nothing recorded as lost, but the crashes are not hidden
+    died = len(list(markers.iterdir()))
+    assert json.loads((out / "manifest.json").read_text())["worker_crashes"] == died
+    assert f"{died} worker process(es) died under an episode" in r.stderr
 
 
 def test_a_replacement_worker_killed_while_starting_is_replaced_again(td_env, tmp_path):
