@@ -304,6 +304,9 @@ def _execute(suite_name, seeds, episodes, task_names, workers, executor_kind, ad
         if summary.completed:
             click.echo(render_text(build_tables([str(run_dir)])))
         click.echo(f"run directory: {run_dir} ({summary.completed}/{summary.planned} episodes, {summary.status})")
+        if summary.errors:
+            click.echo(f"{summary.errors} of the {summary.ran} episode(s) run ended in an exception (reason policy_error "
+                       "or simulator_error): each record's `error` and `traceback` say where", err=True)
     if summary.worker_crashes and not summary.crashed:
         click.echo(f"{summary.worker_crashes} worker process(es) died under an episode; each such episode ran again "
                    "on a fresh worker (manifest: worker_crashes)", err=True)

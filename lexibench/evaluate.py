@@ -20,6 +20,8 @@ from .video import RecordingRequest, mark_items, save_video
 
 #: Record reasons that ``--resume`` runs again (the worker died, the policy did nothing wrong).
 RERUN_REASONS = INFRASTRUCTURE_REASONS
+#: Reasons of episodes that ended in an exception (its ``error`` and ``traceback`` are in the record).
+ERROR_REASONS = ("policy_error", "simulator_error")
 
 
 def results_root() -> Path:
@@ -120,6 +122,7 @@ class RunSummary:
     third_party_lines: int = 0  # lines in the run's third-party log (thirdparty.LOG_NAME)
     crashed: int = 0  # episodes recorded as lost to a worker crash (``--resume`` runs them again)
     worker_crashes: int = 0  # worker processes that died under an episode (their episodes ran again)
+    errors: int = 0  # episodes of this session that ended in an exception of the policy or simulator
 
 
 def plugin_provenance(registry: Registry) -> list[dict[str, Any]]:
@@ -173,7 +176,7 @@ def evaluate(config: RunConfig, run_dir: Path, workers: int = 1, show_progress: 
 
 def _evaluate(config, store, plan, planned, items, executor, run_dir, show_progress, on_record, log_path,
               before, registry, execution) -> RunSummary:
-    ran = crashed = 0
+    ran = crashed = errors = 0
     status = "interrupted"
     with executor:
         if items:
@@ -195,6 +198,7 @@ def _evaluate(config, store, plan, planned, items, executor, run_dir, show_progr
                     store.append(save_video(record, run_dir))
                     ran += 1
                     crashed += record.get("reason") in RERUN_REASONS
+                    errors += record.get("reason") in ERROR_REASONS
                     view.update(record)
                     if on_record is not None:
                         on_record(record)
@@ -207,4 +211,5 @@ def _evaluate(config, store, plan, planned, items, executor, run_dir, show_progr
             if lines:
                 store.manifest["third_party_log"] = {"file": thirdparty.LOG_NAME, "lines": lines}
             store.close(status)
-    return RunSummary(run_dir, planned, store.manifest["completed"], ran, status, lines - before, crashed, deaths)
+    return RunSummary(run_dir, planned, store.manifest["completed"], ran, status, lines - before, crashed, deaths,
+                      errors)

@@ -30,6 +30,17 @@ def is_secret_name(name: Any) -> bool:
     return any(w.lower() in _WORDS for w in _SPLIT.split(name) if w)
 
 
+#: Words that make an environment variable a credential: narrower than option names, since
+#: the environment holds PWD, OLDPWD, SSH_AUTH_SOCK, ... whose values are paths.
+_ENV_WORDS = {"key", "apikey", "token", "secret", "password", "passwd", "credential", "credentials"}
+
+
+def is_secret_env_name(name: str) -> bool:
+    """Whether an environment variable named ``name`` holds a credential (``OPENAI_API_KEY``,
+    ``HF_TOKEN``, ``LEXIBENCH_LLM_API_KEY``; not ``PWD`` or ``SSH_AUTH_SOCK``)."""
+    return any(w.lower() in _ENV_WORDS for w in _SPLIT.split(name) if w)
+
+
 def redact(value: Any) -> Any:
     """A copy of ``value`` (dicts, lists, tuples) with every secret-named entry's value replaced,
     and every known secret value and URL credential in its strings (:func:`scrub`)."""
@@ -69,7 +80,7 @@ def _all_secrets() -> set[str]:
     if _ENV_SECRETS is None:  # the environment is read once per process
         import os
 
-        _ENV_SECRETS = {v for k, v in os.environ.items() if is_secret_name(k) and len(v) >= MIN_SECRET_LENGTH}
+        _ENV_SECRETS = {v for k, v in os.environ.items() if is_secret_env_name(k) and len(v) >= MIN_SECRET_LENGTH}
     return _SECRETS | _ENV_SECRETS
 
 

@@ -413,3 +413,11 @@ def test_third_party_lines_go_to_the_log_and_lexibench_warnings_to_the_terminal(
     assert "PLAN failed" in err and "numerical error" not in err
     text = log.read_text()
     assert "numerical error" in text and "PLAN failed" not in text
+
+
+def test_a_run_says_when_episodes_ended_in_an_exception(td_env, tmp_path):
+    write_suite(tmp_path / "suites", episodes=1, seeds=(0,))
+    r = lexibench("run", "--suite", "tiny", "--backbone", "oracle", "--backbone-option", "fail_every=1",
+                  "--out", str(tmp_path / "run"), env=td_env)
+    assert r.returncode == 0, r.stderr
+    assert "episode(s) run ended in an exception" in r.stderr and "traceback" in r.stderr

@@ -130,7 +130,10 @@ class BackbonePolicy(Policy):
         lang = encode([o.instruction for o in observations])
         batch = observation_batch(observations, self.model.config, lang)
         batch.update(self._injection(observations, slots))
-        pred = self.model.predict(batch)
+        import torch
+
+        with torch.no_grad():  # a model's predict need not say so itself
+            pred = self.model.predict(batch)
         quats = bins_to_quat(pred["rot_bins"].numpy())
         acts = []
         for i in range(len(observations)):
