@@ -96,7 +96,10 @@ class Registry:
             if not description:
                 doc = inspect.getdoc(factory) or ""
                 description = doc.splitlines()[0] if doc else ""
-            self._by_kind[kind][name] = Registration(kind, name, factory, description, plugin_name)
+            # a plugin may register on behalf of another (the backbones plugin registers the
+            # models other packages add through register_keyframe_models): listed under that one
+            owner = getattr(factory, "provided_by", None) or plugin_name
+            self._by_kind[kind][name] = Registration(kind, name, factory, description, owner)
 
         return register
 

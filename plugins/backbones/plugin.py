@@ -17,10 +17,14 @@ def register_backbones(register):
     # Every trainable model (the built-ins of registry.BACKBONE_MODULES and the models other
     # packages add with register_keyframe_models) is registered; its factory loads the
     # checkpoint (default: the newest one `train policy` wrote for the suite).
-    from .registry import descriptions
+    from .registry import descriptions, third_party
 
+    owners = {name: entry[2] for name, entry in third_party().items()}
     for name, description in sorted(descriptions().items()):
-        register(name, _factory(name), description)
+        factory = _factory(name)
+        if name in owners:  # `lexibench plugins` lists it under the package that registered the model
+            factory.provided_by = owners[name]
+        register(name, factory, description)
 
 
 def _factory(name):

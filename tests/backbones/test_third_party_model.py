@@ -46,7 +46,9 @@ def test_registered_model_is_a_backbone_and_a_trainable_model(keyframe_site, tmp
     info = {p["name"]: p for p in json.loads(r.stdout)}
     assert info["twoview"]["distribution"] == "lexibench-example-keyframe"
     assert "register_keyframe_models" in info["twoview"]["hooks"]
-    assert "twoview" in info["backbones"]["registered"]["backbone"]
+    # listed under the package that registered the model, not under the backbones plugin
+    assert info["twoview"]["registered"]["backbone"] == ["twoview"]
+    assert "twoview" not in info["backbones"]["registered"]["backbone"]
     r = lexibench("train", "policy", "--help", env=env)
     assert r.returncode == 0
     # an untrained model is a clear one-line error naming the train command
