@@ -303,7 +303,8 @@ def _execute(suite_name, seeds, episodes, task_names, workers, executor_kind, ad
     elif not quiet:
         if summary.completed:
             click.echo(render_text(build_tables([str(run_dir)])))
-        click.echo(f"run directory: {run_dir} ({summary.completed}/{summary.planned} episodes, {summary.status})")
+        lost = f"; {summary.crashed} lost to worker crashes" if summary.crashed else ""
+        click.echo(f"run directory: {run_dir} ({summary.completed}/{summary.planned} episodes, {summary.status}{lost})")
         if summary.errors:
             click.echo(f"{summary.errors} of the {summary.ran} episode(s) run ended in an exception (reason policy_error "
                        "or simulator_error): each record's `error` and `traceback` say where", err=True)

@@ -21,6 +21,8 @@ import os
 import sys
 from pathlib import Path
 
+from .redact import scrub
+
 #: Set by the driver for the run's workers: the log file's path.
 ENV_VAR = "LEXIBENCH_THIRD_PARTY_LOG"
 LOG_NAME = "third_party.log"
@@ -59,7 +61,7 @@ class _AppendHandler(logging.Handler):
             message = f"{record.name}: {' '.join(record.getMessage().split())}"[:200]
             if len(_pending_messages) < _KEPT_MESSAGES and message not in _pending_messages:
                 _pending_messages.append(message)
-            line = " ".join(self.format(record).splitlines())
+            line = scrub(" ".join(self.format(record).splitlines()))
             self.path.parent.mkdir(parents=True, exist_ok=True)
             with open(self.path, "a", encoding="utf-8") as f:
                 f.write(line + "\n")
@@ -72,13 +74,21 @@ def _to_terminal(handler: logging.Handler) -> bool:
             and getattr(handler, "stream", None) in (sys.stderr, sys.stdout, sys.__stderr__, sys.__stdout__))
 
 
+class _Scrubbed(logging.Formatter):
+    """A formatter whose lines carry no known secret (:func:`lexibench.redact.scrub`)."""
+
+    def format(self, record: logging.LogRecord) -> str:
+        return scrub(super().format(record))
+
+
 class _OwnHandler(logging.StreamHandler):
-    """Warnings of lexibench's own loggers (``lexibench.*``, ``lexibench_plugins.*``) on stderr."""
+    """Warnings of lexibench's own loggers (``lexibench.*``, ``lexibench_plugins.*``) on stderr,
+    secrets scrubbed (a planner's endpoint URL with credentials in it)."""
 
     def __init__(self) -> None:
         super().__init__(sys.stderr)
         self.setLevel(logging.WARNING)
-        self.setFormatter(logging.Formatter("warning: %(message)s"))
+        self.setFormatter(_Scrubbed("warning: %(message)s"))
         self.addFilter(lambda r: r.name.startswith("lexibench"))
 
 

@@ -403,7 +403,9 @@ def test_third_party_lines_go_to_the_log_and_lexibench_warnings_to_the_terminal(
     handler = thirdparty.capture(log)
     try:
         logging.getLogger("toppra.algorithm").warning("A numerical error occurs")
-        logging.getLogger("lexibench_plugins.planners.openai_planner").warning("PLAN failed: endpoint down")
+        logging.getLogger("lexibench_plugins.planners.openai_planner").warning(
+            "PLAN failed: endpoint http://user:sk-URL-4444@127.0.0.1:8765/v1 down")
+        logging.getLogger("toppra.x").warning("retrying http://u:sk-URL-5555@h/v1")
     finally:
         thirdparty.release(handler)
         for h in list(root.handlers):
@@ -413,6 +415,7 @@ def test_third_party_lines_go_to_the_log_and_lexibench_warnings_to_the_terminal(
     assert "PLAN failed" in err and "numerical error" not in err
     text = log.read_text()
     assert "numerical error" in text and "PLAN failed" not in text
+    assert "sk-URL" not in err + text and "http://***@127.0.0.1:8765/v1" in err  # credentials scrubbed
 
 
 def test_a_run_says_when_episodes_ended_in_an_exception(td_env, tmp_path):
