@@ -91,6 +91,10 @@ class _OwnHandler(logging.StreamHandler):
         self.setFormatter(_Scrubbed("warning: %(message)s"))
         self.addFilter(lambda r: r.name.startswith("lexibench"))
 
+    def emit(self, record: logging.LogRecord) -> None:
+        self.stream = sys.stderr  # the stderr of now (a test runner or a CLI runner may have swapped it)
+        super().emit(record)
+
 
 def capture(path: str | os.PathLike | None = None) -> logging.Handler | None:
     """Route third-party logging and warnings to ``path`` (default: ``$LEXIBENCH_THIRD_PARTY_LOG``;

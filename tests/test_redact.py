@@ -38,13 +38,13 @@ def test_secret_values_and_url_credentials_are_scrubbed(monkeypatch):
     monkeypatch.setattr(mod, "_SECRETS", set())
     monkeypatch.setattr(mod, "_ENV_SECRETS", None)
     monkeypatch.setenv("LEXIBENCH_LLM_API_KEY", "sk-ENV-77777")
-    monkeypatch.setenv("PWD", "/home/someone/work")  # a path, not a credential
+    monkeypatch.setenv("PWD", "some/working/dir")  # a path, not a credential
     mod.remember_secrets([{"planner_options": {"api_key": PLANTED, "base_url": "http://h"}}])
     text = f"echo {PLANTED} and sk-ENV-77777 via http://user:sk-URL-4444@127.0.0.1:8765/v1"
     out = mod.scrub(text)
     assert PLANTED not in out and "sk-ENV-77777" not in out and "sk-URL-4444" not in out
     assert out == "echo *** and *** via http://***@127.0.0.1:8765/v1"
-    assert mod.scrub("/home/someone/work/run") == "/home/someone/work/run"
+    assert mod.scrub("some/working/dir/run") == "some/working/dir/run"
     record = {"key": "pick_cube/0/1", "steps": [{"info": {"reason": text}}]}
     assert mod.scrub_values(record)["key"] == "pick_cube/0/1"  # an episode key is not a credential
     assert redact({"base_url": "https://u:p4ssw0rd@x/v1"}) == {"base_url": "https://***@x/v1"}
