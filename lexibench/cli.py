@@ -126,28 +126,19 @@ def _tasks(ctx, param, value: str | None):
 
 
 def _run_id(ctx, param, value: str | None):
-    # a run id names a directory under the results root; a path would leave it (--out takes paths)
+    # a run id names a directory under the results root; a path would leave it (--out takes paths);
+    # isprintable() is also False for newlines and for the surrogate escapes of non-UTF-8 bytes
     if value is not None and (not value.strip() or value in (".", "..") or "/" in value or os.sep in value
-                              or not value.isprintable() or _undecodable(value)):
+                              or not value.isprintable()):
         raise click.BadParameter(f"expected a plain, printable name (a directory goes to --out), got {value!r}")
     return value
 
 
-def _undecodable(value: str) -> bool:
-    """Whether ``value`` came from bytes that are not UTF-8 (surrogate escapes)."""
-    try:
-        value.encode("utf-8")
-    except UnicodeEncodeError:
-        return True
-    return False
-
-
 def _out_dir(ctx, param, value: str | None):
-    if value is not None and (not value.strip() or _undecodable(value) or not value.isprintable()):
+    # isprintable() is also False for the surrogate escapes of bytes that are not UTF-8
+    if value is not None and (not value.strip() or not value.isprintable()):
         raise click.BadParameter(f"expected a directory path, got {value!r}")
     return value
-
-
 
 
 def ensure_group(cli: click.Group, name: str, help_text: str) -> click.Group:

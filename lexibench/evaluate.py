@@ -18,8 +18,6 @@ from .protocol import ArmConfig, RunConfig, pending_items
 from .store import INFRASTRUCTURE_REASONS, RunStore, environment_info
 from .video import RecordingRequest, mark_items, save_video
 
-#: Record reasons that ``--resume`` runs again (the worker died, the policy did nothing wrong).
-RERUN_REASONS = INFRASTRUCTURE_REASONS
 #: Reasons of episodes that ended in an exception (its ``error`` and ``traceback`` are in the record).
 ERROR_REASONS = ("policy_error", "simulator_error")
 
@@ -157,7 +155,7 @@ def evaluate(config: RunConfig, run_dir: Path, workers: int = 1, show_progress: 
     planned = len(plan) * len(config.arms)
     done = store.existing_records(config.to_dict(), config.digest(), (config.legacy_digest(),))
     # an episode lost to a dead worker is an infrastructure failure, not a policy's: it runs again
-    finished = [(r["arm"], r["key"]) for r in done if r.get("reason") not in RERUN_REASONS]
+    finished = [(r["arm"], r["key"]) for r in done if r.get("reason") not in INFRASTRUCTURE_REASONS]
     items = mark_items(config, pending_items(config, finished), recording)
     executor = executor or make_executor(workers, time_limit_s=episode_timeout_s)
     log_path = Path(run_dir) / thirdparty.LOG_NAME
@@ -183,7 +181,7 @@ def _evaluate(config, store, plan, planned, items, executor, run_dir, show_progr
             executor.start(config, len(items))  # builds everything before anything is written
         done = store.open(config.to_dict(), config.digest(), planned, {
             "environment": environment_info(registry), "plugins": plugin_provenance(registry), **execution,
-        }, rerun_reasons=RERUN_REASONS, also=(config.legacy_digest(),))
+        }, rerun_reasons=INFRASTRUCTURE_REASONS, also=(config.legacy_digest(),))
         planned_per_task: dict[str, int] = {}
         for k in plan:
             planned_per_task[k.task] = planned_per_task.get(k.task, 0) + len(config.arms)
@@ -197,7 +195,7 @@ def _evaluate(config, store, plan, planned, items, executor, run_dir, show_progr
                 for record in executor.run(items):
                     store.append(save_video(record, run_dir))
                     ran += 1
-                    crashed += record.get("reason") in RERUN_REASONS
+                    crashed += record.get("reason") in INFRASTRUCTURE_REASONS
                     errors += record.get("reason") in ERROR_REASONS
                     view.update(record)
                     if on_record is not None:

@@ -66,6 +66,7 @@ def remember_secrets(value: Any) -> None:
         for k, v in value.items():
             if is_secret_name(k) and v is not None and len(str(v)) >= MIN_SECRET_LENGTH:
                 _SECRETS.add(str(v))
+                _ordered.clear()
             remember_secrets(v)
     elif isinstance(value, (list, tuple)):
         for v in value:
@@ -73,21 +74,27 @@ def remember_secrets(value: Any) -> None:
 
 
 _ENV_SECRETS: set[str] | None = None
+#: Every secret, longest first (a key that contains another is replaced whole); emptied when
+#: a new one is remembered. ``scrub`` runs on every string of every record.
+_ordered: list[str] = []
 
 
-def _all_secrets() -> set[str]:
+def _all_secrets() -> list[str]:
     global _ENV_SECRETS
     if _ENV_SECRETS is None:  # the environment is read once per process
         import os
 
         _ENV_SECRETS = {v for k, v in os.environ.items() if is_secret_env_name(k) and len(v) >= MIN_SECRET_LENGTH}
-    return _SECRETS | _ENV_SECRETS
+        _ordered.clear()
+    if not _ordered:
+        _ordered.extend(sorted(_SECRETS | _ENV_SECRETS, key=len, reverse=True))
+    return _ordered
 
 
 def scrub(text: str) -> str:
     """``text`` with every remembered or environment secret, and any ``user:password@`` of a
     URL, replaced by ``REDACTED``."""
-    for secret in sorted(_all_secrets(), key=len, reverse=True):
+    for secret in _all_secrets():
         if secret in text:
             text = text.replace(secret, REDACTED)
     return _URL_CREDENTIALS.sub(REDACTED + "@", text) if "@" in text else text

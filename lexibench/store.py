@@ -194,10 +194,10 @@ class RunStore:
                 f"{self.path} holds a run with a different configuration (differs in: {', '.join(diff) or 'digest'}); "
                 "use another --run-id or --out"
             )
-        if old.get("config_digest") == digest and old.get("config") != json.loads(json.dumps(config, default=str)):
+        stored, given = old.get("config") or {}, json.loads(json.dumps(config, default=str))  # as JSON holds it
+        if old.get("config_digest") == digest and stored != given:
             # the digest matches but the configuration beside it does not: edited or damaged
-            diff = sorted(k for k in set(config) | set(old.get("config") or {})
-                          if json.loads(json.dumps(config.get(k), default=str)) != (old.get("config") or {}).get(k))
+            diff = sorted(k for k in set(given) | set(stored) if given.get(k) != stored.get(k))
             raise RunStoreError(f"{self.manifest_path} is damaged: its configuration does not match its digest "
                                 f"(differs in: {', '.join(diff) or 'everything'}); use another --run-id or --out")
         return read_records(self.episodes_path)

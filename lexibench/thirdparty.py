@@ -46,13 +46,20 @@ def take() -> dict | None:
     return out
 
 
+class _Scrubbed(logging.Formatter):
+    """A formatter whose lines carry no known secret (:func:`lexibench.redact.scrub`)."""
+
+    def format(self, record: logging.LogRecord) -> str:
+        return scrub(super().format(record))
+
+
 class _AppendHandler(logging.Handler):
     """Appends one formatted line per record (the folder is made on the first record)."""
 
     def __init__(self, path: str | os.PathLike):
         super().__init__(logging.WARNING)
         self.path = Path(path)
-        self.setFormatter(logging.Formatter("%(asctime)s pid=%(process)d %(name)s %(levelname)s: %(message)s"))
+        self.setFormatter(_Scrubbed("%(asctime)s pid=%(process)d %(name)s %(levelname)s: %(message)s"))
 
     def emit(self, record: logging.LogRecord) -> None:
         global _pending_count
@@ -61,7 +68,7 @@ class _AppendHandler(logging.Handler):
             message = f"{record.name}: {' '.join(record.getMessage().split())}"[:200]
             if len(_pending_messages) < _KEPT_MESSAGES and message not in _pending_messages:
                 _pending_messages.append(message)
-            line = scrub(" ".join(self.format(record).splitlines()))
+            line = " ".join(self.format(record).splitlines())
             self.path.parent.mkdir(parents=True, exist_ok=True)
             with open(self.path, "a", encoding="utf-8") as f:
                 f.write(line + "\n")
@@ -72,13 +79,6 @@ class _AppendHandler(logging.Handler):
 def _to_terminal(handler: logging.Handler) -> bool:
     return (isinstance(handler, logging.StreamHandler) and not isinstance(handler, logging.FileHandler)
             and getattr(handler, "stream", None) in (sys.stderr, sys.stdout, sys.__stderr__, sys.__stdout__))
-
-
-class _Scrubbed(logging.Formatter):
-    """A formatter whose lines carry no known secret (:func:`lexibench.redact.scrub`)."""
-
-    def format(self, record: logging.LogRecord) -> str:
-        return scrub(super().format(record))
 
 
 class _OwnHandler(logging.StreamHandler):

@@ -37,6 +37,7 @@ def test_secret_values_and_url_credentials_are_scrubbed(monkeypatch):
 
     monkeypatch.setattr(mod, "_SECRETS", set())
     monkeypatch.setattr(mod, "_ENV_SECRETS", None)
+    monkeypatch.setattr(mod, "_ordered", [])
     monkeypatch.setenv("LEXIBENCH_LLM_API_KEY", "sk-ENV-77777")
     monkeypatch.setenv("PWD", "some/working/dir")  # a path, not a credential
     mod.remember_secrets([{"planner_options": {"api_key": PLANTED, "base_url": "http://h"}}])

@@ -130,21 +130,20 @@ class VQAAConfig:
             raise LexibenchError("visual_dim must be divisible by num_heads")
 
     #: Fields that may be 0 (the rest of the int fields must be >= 1); float fields that may be 0.
-    _MAY_BE_ZERO_INT = ("warmup_steps", "seed", "log_every", "save_every", "settle_passes", "lora_blocks_from",
-                        "replace_every")
+    _MAY_BE_ZERO_INT = ("warmup_steps", "seed", "log_every", "save_every", "lora_blocks_from", "replace_every")
     _MAY_BE_ZERO_FLOAT = ("weight_decay", "dropout", "lora_dropout", "replace_threshold", "replace_noise",
                           "lambda_rot", "lambda_grip", "lambda_sep", "lambda_ag", "lambda_future",
-                          "future_ramp_fraction", "replace_stop_fraction", "freeze_codes_fraction",
-                          "freeze_visual_fraction", "grad_clip", "nsvq_eps")
+                          "future_ramp_fraction", "grad_clip", "nsvq_eps")
+    #: Fields __post_init__ checks with their own words (fractions in [0, 1], a count >= 0).
+    _CHECKED_APART = ("replace_stop_fraction", "freeze_codes_fraction", "freeze_visual_fraction", "settle_passes")
 
     def _check_types_and_ranges(self) -> None:
         """Each field of the type its default has; counts >= 1 (or >= 0 where 0 means off),
         rates and sizes positive, weights non-negative, every number finite."""
         import math
 
-        specific = ("replace_stop_fraction", "freeze_codes_fraction", "freeze_visual_fraction", "settle_passes")
         for f in dataclasses.fields(self):
-            if f.name in specific:  # checked in __post_init__ with their own words
+            if f.name in self._CHECKED_APART:
                 continue
             value, default = getattr(self, f.name), f.default
             if isinstance(default, bool):
